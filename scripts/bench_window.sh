@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # The moving computational window (docs/model.md §7, "Moving window"), measured in one run
 # (called by scripts/bench.sh, or alone):
-#  1. the standard job (crh380a / crts2 / 300 km/h / German low 1-50 m / dt 1e-4 s / 200 m) on
-#     the whole track and in the default window: every summary column compared, the largest
-#     relative differences, the time-loop times;
+#  1. the standard vehicle and track (crh380a / crts2 / 300 km/h / a German low 1-50 m profile /
+#     dt 1e-4 s) on 399.75 m with the last wheel 120.1 m from the start: in the default window
+#     (120 m behind, 120 m ahead), on that whole track and on the whole track 100.1 m longer at
+#     either end (the converged reference, as in crates/sweep/tests/window.rs): every summary
+#     column compared, the largest relative differences, the time-loop times;
 #  2. a 2 km measured profile (made with `railsweep irregularity`) run on the whole track and in
 #     the window: wall times and the largest differences;
 #  3. window runs of 500 m, 1 km and 2 km of that profile: time per metre run (it must be
@@ -25,7 +27,7 @@ import json, os, subprocess, time
 BIN, TMP, QUICK = os.environ["BIN"], os.environ["TMP"], os.environ["QUICK"] == "1"
 # Columns that describe the run, not its response.
 SETTINGS = {"wall_time_s", "time_loop_s", "analysis_s", "n_dof", "n_steps", "window_length_m",
-            "track_length_m", "window_open_s", "window_close_s"}
+            "track_length_m", "window_open_s", "window_close_s", "observation_x_m", "midspan_x_m"}
 RAW = lambda k: k.endswith("_acc_max_ms2") and any(l in k for l in ("rail", "slab", "base"))
 
 def run(job, name):
@@ -64,13 +66,27 @@ def report(title, a, ta, b, tb):
     for d, k, va, vb in rows[:10]:
         print(f"   {k:42s} {va:12.6g} {vb:12.6g}  {d:.2e}")
 
-std = {"vehicle": "crh380a", "track": "crts2", "speed_kmh": 300,
-       "irregularity": {"spectrum": "german_low", "band_m": [1, 50]}, "seed": 1, "dt_s": 1e-4}
-full = dict(std, layout={"window": "full"})
-win = dict(std, layout={"window": {}})
-a, ta = run(full, "std_full")
-b, tb = run(win, "std_window")
-report("standard job, whole track vs the default window (40 m behind, 40 m ahead)", a, ta, b, tb)
+# The profile as a function of the absolute position, cut for each track from the same
+# realisation (so that extending the track does not change what the wheels meet).
+def cut(src, start_m, length_m, name):
+    rows = [l for l in open(src).read().split("\n")[1:] if l.strip()]
+    i0, n = round(start_m / 0.05), round(length_m / 0.05)
+    path = os.path.join(TMP, name)
+    with open(path, "w") as f:
+        f.write("x_m,eta_m\n" + "".join(f"{k * 0.05:.2f},{rows[i0 + k].split(',')[1]}\n" for k in range(n + 1)))
+    return path
+
+def std(extra, window):
+    p = cut(os.path.join(TMP, "profile_2km.csv"), 100.1 - extra, 399.75 + 2 * extra + 5, f"std{extra}.csv")
+    return {"vehicle": "crh380a", "track": "crts2", "speed_kmh": 300, "irregularity": {"profile_file": p},
+            "dt_s": 1e-4, "layout": {"track_length_m": 399.76 + 2 * extra, "rear_wheel_start_m": 120.1 + extra,
+                                     "end_margin_m": 130.1 + extra, "window": window}}
+a, ta = run(std(0.0, "full"), "std_full")
+c, tc = run(std(100.1, "full"), "std_long")
+b, tb = run(std(0.0, {}), "std_window")
+report("standard vehicle on 399.75 m, whole track vs the default window (120 m behind, 120 m ahead)", a, ta, b, tb)
+report("the same, the whole track 100.1 m longer at either end (converged) vs the default window", c, tc, b, tb)
+report("the same, the whole track 100.1 m longer at either end vs the 399.75 m whole track", c, tc, a, ta)
 
 profile = {"profile_file": os.path.join(TMP, "profile_2km.csv")}
 prof = {"vehicle": "crh380a", "track": "crts2", "speed_kmh": 300, "irregularity": profile, "dt_s": 1e-4}

@@ -62,8 +62,9 @@ fn bad_window_settings_exit_2_naming_the_field() {
 #[test]
 fn plan_and_summary_report_the_solved_mesh() {
     let dir = TempDir::new("window-plan");
-    // 300 m of crts2 (461 bays = 299.65 m) in a window of 40 m behind + 20 m from the last to
-    // the first wheel + 40 m ahead, in whole periods, plus the period of a jump.
+    // 300 m of crts2 (461 bays = 299.65 m) in a window of 120 m behind + 20 m from the last to
+    // the first wheel + 120 m ahead (the default margins), in whole periods, plus the period of
+    // a jump.
     let base = job_with(json!({"track_length_m": 300, "window": {}}), json!("crts2"));
     let sweep = write_sweep(
         &dir,
@@ -98,12 +99,12 @@ fn plan_and_summary_report_the_solved_mesh() {
         s["window_length_m"].as_f64().unwrap(),
     );
     assert!((track - 299.65).abs() < 1e-9, "{track}");
-    // ⌈(40 + 20 + 40) / 0.65⌉ + 1 = 155 periods; 10 vehicle DOFs and 6 at each of the
-    // 155 · 2 + 1 stations (n_sub 2).
-    assert!((window - 155.0 * 0.65).abs() < 1e-9, "{window}");
+    // ⌈(120 + 20 + 120) / 0.65⌉ + 1 = 401 periods; 10 vehicle DOFs and 6 at each of the
+    // 401 · 2 + 1 stations (n_sub 2).
+    assert!((window - 401.0 * 0.65).abs() < 1e-9, "{window}");
     assert_eq!(
         s["n_dof"].as_u64().unwrap(),
-        10 + 6 * (155 * 2 + 1),
+        10 + 6 * (401 * 2 + 1),
         "{}",
         s["n_dof"]
     );

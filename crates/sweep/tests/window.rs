@@ -1,52 +1,111 @@
-//! docs/model.md §7, "Moving window", on a full job: the standard job (crh380a on crts2 at
-//! 300 km/h, German low disturbance 1-50 m, the default 200 m track), solved on the whole track
-//! and in the default window.
+//! docs/model.md §7, "Moving window", on a full job: the standard vehicle and track (crh380a on
+//! crts2 at 300 km/h over a German low disturbance profile, 1-50 m), in the default window,
+//! against the whole track made long enough that its own ends no longer matter.
+//!
+//! The whole track is no reference by itself: waves reach its free ends and come back, so its
+//! unfiltered track accelerations depend on where the ends are (the default 199.55 m track is
+//! up to 1.1e-2 from the converged values, VALIDATION.md §7). The reference here is the same run
+//! with the track 100.1 m longer at both ends (the vehicle, the profile and the observation
+//! sections at the same absolute positions): it is converged to within 1.6e-4 on every column
+//! (the same run with the ends 300.3 m farther still, VALIDATION.md §7).
 
 use std::path::Path;
 
+use railsweep_model::irregularity::{GeneratedProfile, IrregularitySpec, Spectrum};
+use railsweep_sweep::job::cell::Cell;
 use railsweep_sweep::job::runner::run_job;
+use railsweep_sweep::job::schema::{Role, Summary};
 use railsweep_sweep::job::spec::{canonical_job, typed, JobSpec};
 use serde_json::{json, Value};
 
-fn job(window: Value) -> JobSpec {
+/// Profile sampling, m.
+const DX_M: f64 = 0.05;
+/// The track of the windowed run (whole periods of 0.65 m), and the vehicle's start on it: the
+/// last wheel 120.1 m from the track's start, so that the window's rear absorbing layer is 60 m.
+const TRACK_M: f64 = 399.75;
+const REAR_START_M: f64 = 120.1;
+const END_MARGIN_M: f64 = 130.1;
+
+/// The standard job on `TRACK_M + 2 extra` m with the vehicle and `profile` moved `extra` m on.
+fn job(profile: &Path, extra: f64, window: Value) -> JobSpec {
     let raw = json!({
         "vehicle": "crh380a", "track": "crts2", "speed_kmh": 300,
-        "irregularity": {"spectrum": "german_low", "band_m": [1, 50]}, "seed": 1,
-        "layout": {"window": window}
+        "irregularity": {"profile_file": profile}, "dt_s": 1e-4,
+        "layout": {
+            // A hundredth over, so that rounding down to whole periods keeps the last one.
+            "track_length_m": TRACK_M + 2.0 * extra + 0.01,
+            "rear_wheel_start_m": REAR_START_M + extra,
+            "end_margin_m": END_MARGIN_M + extra,
+            "window": window
+        }
     });
     typed(&canonical_job(&raw, Path::new("."), "test").unwrap(), "test").unwrap()
 }
 
-#[test]
-fn the_window_gives_the_whole_track_peaks() {
-    let full = run_job(&job(json!("full"))).unwrap().summary;
-    let win = run_job(&job(json!({}))).unwrap().summary;
-    let get = |s: &railsweep_sweep::job::schema::Summary, c: &str| s.get(c).unwrap();
-    // The window is solved (fewer DOFs), the track length run is the whole track's.
-    assert!(get(&win, "n_dof") < 0.7 * get(&full, "n_dof"));
-    assert_eq!(get(&win, "track_length_m"), get(&full, "track_length_m"));
-    assert!(get(&win, "window_length_m") < get(&win, "track_length_m"));
-    assert_eq!(get(&full, "window_length_m"), get(&full, "track_length_m"));
-    // Forces, displacements, stresses and vehicle accelerations: within 0.1 % (measured at most
-    // 4.6e-4, the contact force minimum; scripts/bench_window.sh; the raw track accelerations are not compared here, see
-    // docs/model.md §7).
-    for c in [
-        "contact_force_max_kn",
-        "contact_force_min_kn",
-        "wheel_load_reduction_max",
-        "carbody_acc_max_ms2",
-        "bogie_acc_max_ms2",
-        "wheelset_acc_max_ms2",
-        "rail_disp_max_mm",
-        "slab_disp_max_mm",
-        "base_disp_max_mm",
-        "pad_force_max_kn",
-        "ca_mortar_stress_max_kpa",
-        "subgrade_stress_max_kpa",
-    ] {
-        let (a, b) = (get(&full, c), get(&win, c));
-        let rel = (a - b).abs() / a.abs();
-        eprintln!("{c}: {a} vs {b}: {rel:e}");
-        assert!(rel <= 1e-3, "{c}: whole track {a}, window {b}: {rel:e}");
+/// One German low realisation, written from absolute position `from_m` on, as a profile file
+/// whose x starts at 0.
+fn write_profile(profile: &GeneratedProfile, from_m: f64, length_m: f64, path: &Path) {
+    let n = (length_m / DX_M).round() as usize;
+    let mut text = String::from("x_m,eta_m\n");
+    for i in 0..=n {
+        let x = i as f64 * DX_M;
+        text.push_str(&format!("{x:?},{:?}\n", profile.eval(from_m + x).0));
     }
+    std::fs::write(path, text).unwrap();
+}
+
+/// The response columns of a summary with a number (settings and timings left out).
+fn responses(s: &Summary) -> Vec<(&'static str, f64)> {
+    s.cells()
+        .filter(|(c, _)| c.role == Role::Response)
+        .filter_map(|(c, v)| match v {
+            Cell::F64(x) => Some((c.name, *x)),
+            Cell::U64(n) => Some((c.name, *n as f64)),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn the_default_window_gives_the_converged_whole_track_peaks() {
+    let dir = std::env::temp_dir().join(format!("railsweep-window-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let extra = 100.1;
+    let spec = IrregularitySpec::single(Spectrum::GermanLow, 1.0, 50.0).unwrap();
+    let profile = GeneratedProfile::generate(&spec, 1, TRACK_M + 2.0 * extra + 10.0).unwrap();
+    let (short, long) = (dir.join("short.csv"), dir.join("long.csv"));
+    write_profile(&profile, extra, TRACK_M + 5.0, &short);
+    write_profile(&profile, 0.0, TRACK_M + 2.0 * extra + 5.0, &long);
+
+    let win = run_job(&job(&short, 0.0, json!({}))).unwrap().summary;
+    let reference = run_job(&job(&long, extra, json!("full"))).unwrap().summary;
+    std::fs::remove_dir_all(&dir).ok();
+
+    // The window is solved (fewer DOFs than even the short whole track), over the same run.
+    let get = |s: &Summary, c: &str| s.get(c).unwrap();
+    assert!(get(&win, "window_length_m") < 0.7 * get(&win, "track_length_m"));
+    assert_eq!(get(&win, "n_steps"), get(&reference, "n_steps"));
+
+    // Every response column within 0.1 % (measured at most 1.8e-4 on this profile), except the
+    // unfiltered rail acceleration peak at mid-span between fasteners, which falls only slowly
+    // with the margin ahead and not with a stronger or smoother absorber (measured 2.0e-3 here
+    // with 120 m ahead, 1.1e-3 with 200 m; VALIDATION.md §7).
+    let reference: std::collections::HashMap<_, _> = responses(&reference).into_iter().collect();
+    let mut compared = 0;
+    for (name, w) in responses(&win) {
+        let r = reference[name];
+        let rel = if r == w { 0.0 } else { (r - w).abs() / r.abs() };
+        let bound = if name == "midspan_rail_acc_max_ms2" {
+            5e-3
+        } else {
+            1e-3
+        };
+        eprintln!("{name}: reference {r}, window {w}: {rel:e}");
+        assert!(
+            rel <= bound,
+            "{name}: converged whole track {r}, window {w}: {rel:e}"
+        );
+        compared += 1;
+    }
+    assert!(compared > 80, "{compared} response columns compared");
 }
