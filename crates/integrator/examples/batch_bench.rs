@@ -47,7 +47,7 @@ fn best_of(reps: usize, mut f: impl FnMut() -> f64) -> f64 {
 
 use railsweep_integrator::{
     run, run_batch, set_flush_subnormals, BatchNewmark, BatchRunner, BlockCholesky, BlockTri, Newmark,
-    NewtonOptions, PeakRecorder, Probe, Recorder, State, Stepper, StopReason, SymBand, System,
+    NewtonOptions, PeakRecorder, Probe, Recorder, State, StateView, Stepper, StopReason, SymBand, System,
 };
 use slab_track::{p0, SlabTrack, TrackSpec};
 
@@ -61,7 +61,7 @@ impl Probe for Channels {
     fn n_channels(&self) -> usize {
         5
     }
-    fn eval(&self, s: &State, out: &mut [f64]) {
+    fn eval(&self, s: &StateView<'_>, out: &mut [f64]) {
         out[..4].copy_from_slice(&s.coupling_force);
         out[4] = s.a[slab_track::WHEELS[0]];
     }

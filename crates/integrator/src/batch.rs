@@ -58,7 +58,7 @@ use crate::error::{IntegratorError, StepError};
 use crate::newmark::{
     check_parameters, effective_matrix, ColumnCache, CouplingSolve, NewtonOptions, NewtonStats,
 };
-use crate::state::State;
+use crate::state::{Dofs, State, StateView};
 use crate::stepper::{check_orders, consistent_acceleration, Factor, Operators};
 use crate::system::System;
 
@@ -196,11 +196,17 @@ pub enum LaneStep {
     Failed(StepError),
 }
 
-/// Per-lane scratch of the stepper.
+/// Per-lane scratch of the stepper, and the lane's state apart from x, v, a (which live in the
+/// batch's interleaved vectors).
 #[derive(Debug, Clone)]
 struct LaneScratch {
     couplings: CouplingSolve,
     stats: NewtonStats,
+    /// Whether the lane holds a state (started and not released or dropped by a re-layout).
+    loaded: bool,
+    t: f64,
+    coupling_force: Vec<f64>,
+    gap: Vec<f64>,
 }
 
 /// Newmark (β = ¼, γ = ½) for up to `capacity` lanes sharing M, C, K, `dt`, the Newton options
@@ -230,12 +236,19 @@ pub struct BatchNewmark {
     /// The band factor of `K_eff`, for the columns of coupling DOFs that a new lane brings.
     keff_band: BandCholesky,
     columns: ColumnCache,
+    /// The lanes' x, v and a, interleaved with the stride `layout` (room for
+    /// `n · lane_stride(capacity)`): the master copy of the lanes' states between steps. The
+    /// columns of lanes that hold no state are zeros.
+    xm: Vec<f64>,
+    vm: Vec<f64>,
+    am: Vec<f64>,
+    /// The stride of `xm`, `vm`, `am`: that of the last step, or larger after a lane beyond it
+    /// was started.
+    layout: usize,
     // Interleaved scratch, `n · lane_stride(capacity)`.
     p: Vec<f64>,
     q: Vec<f64>,
     xs: Vec<f64>,
-    /// `n` zeros: the inputs of lanes without a system.
-    zeros: Vec<f64>,
     lanes: Vec<LaneScratch>,
     /// Per lane: the external force at `t + dt`.
     forces: Vec<Vec<f64>>,
@@ -350,6 +363,10 @@ impl BatchNewmark {
         let lane = LaneScratch {
             couplings: CouplingSolve::new(m),
             stats: NewtonStats::default(),
+            loaded: false,
+            t: 0.0,
+            coupling_force: vec![0.0; m],
+            gap: vec![0.0; m],
         };
         Ok(BatchNewmark {
             key: BatchKey::new(template, dt, &newton),
@@ -365,10 +382,13 @@ impl BatchNewmark {
             keff,
             keff_band,
             columns,
+            xm: vec![0.0; len],
+            vm: vec![0.0; len],
+            am: vec![0.0; len],
+            layout: lane_stride(capacity),
             p: vec![0.0; len],
             q: vec![0.0; len],
             xs: vec![0.0; len],
-            zeros: vec![0.0; n],
             lanes: vec![lane; capacity],
             forces: vec![vec![0.0; n]; capacity],
             force_clean: vec![true; capacity],
@@ -431,11 +451,13 @@ impl BatchNewmark {
         self.avx = !portable;
     }
 
-    /// Prepares lane `lane` for `sys` from `state` (at `state.t`, from `state.x` and `state.v`):
+    /// Starts lane `lane` for `sys` from `state` (at `state.t`, from `state.x` and `state.v`):
     /// checks that `sys` fits the batch, caches the `K_eff⁻¹` columns of coupling DOFs not seen
     /// before, sizes the lane's coupling scratch, makes `state` consistent as
-    /// [`crate::Stepper::initialise`] does (the same bits as [`crate::Newmark`]) and resets the
-    /// lane's Newton statistics. On error, `state` and the lane are left as they were.
+    /// [`crate::Stepper::initialise`] does (the same bits as [`crate::Newmark`]), copies it into
+    /// the lane (which holds it from then on: [`BatchNewmark::lane_view`],
+    /// [`BatchNewmark::read_lane`]) and resets the lane's Newton statistics. On error, `state`
+    /// and the lane are left as they were.
     ///
     /// # Errors
     /// [`BatchError::Incompatible`] for a system that does not share the batch's key;
@@ -469,7 +491,112 @@ impl BatchNewmark {
         let terms = self.capacity * most * crate::system::MAX_GAP_DOFS;
         self.terms.reserve(terms.saturating_sub(self.terms.len()));
         consistent_acceleration(sys, &self.ops, &self.mass_factor, state);
+        if lane >= self.layout {
+            self.relayout(lane_stride(lane + 1));
+        }
+        let s = self.layout;
+        for (m, v) in [
+            (&mut self.xm, &state.x),
+            (&mut self.vm, &state.v),
+            (&mut self.am, &state.a),
+        ] {
+            for (row, &z) in m[..self.n * s].chunks_exact_mut(s).zip(v) {
+                row[lane] = z;
+            }
+        }
+        let scratch = &mut self.lanes[lane];
+        scratch.loaded = true;
+        scratch.t = state.t;
+        scratch.coupling_force.clone_from(&state.coupling_force);
+        scratch.gap.clone_from(&state.gap);
+        self.force_clean[lane] = false;
+        self.finite[lane] = false;
         Ok(())
+    }
+
+    /// Empties lane `lane`: its state is dropped (its x, v, a become zeros, the inputs of a lane
+    /// without a job).
+    pub fn release_lane(&mut self, lane: usize) {
+        let s = self.layout;
+        if lane < s {
+            for m in [&mut self.xm, &mut self.vm, &mut self.am] {
+                for row in m[..self.n * s].chunks_exact_mut(s) {
+                    row[lane] = 0.0;
+                }
+            }
+        }
+        self.lanes[lane].loaded = false;
+        self.finite[lane] = false;
+    }
+
+    /// Whether lane `lane` holds a state.
+    pub fn lane_loaded(&self, lane: usize) -> bool {
+        self.lanes.get(lane).is_some_and(|l| l.loaded)
+    }
+
+    /// The state of lane `lane`, seen in place (what its recorders see).
+    ///
+    /// # Panics
+    /// When the lane holds no state.
+    pub fn lane_view(&self, lane: usize) -> StateView<'_> {
+        let l = &self.lanes[lane];
+        assert!(l.loaded, "lane {lane} holds no state");
+        let (n, s) = (self.n, self.layout);
+        StateView {
+            t: l.t,
+            x: Dofs::strided(&self.xm[..n * s], s, lane, n),
+            v: Dofs::strided(&self.vm[..n * s], s, lane, n),
+            a: Dofs::strided(&self.am[..n * s], s, lane, n),
+            coupling_force: &l.coupling_force,
+            gap: &l.gap,
+        }
+    }
+
+    /// The state of lane `lane` copied into `state` (resized to fit; no allocation when it has
+    /// the room).
+    ///
+    /// # Panics
+    /// When the lane holds no state.
+    pub fn read_lane(&self, lane: usize, state: &mut State) {
+        self.lane_view(lane).copy_to(state);
+    }
+
+    /// [`State::first_non_finite`] of lane `lane`'s state: the same DOF.
+    ///
+    /// # Panics
+    /// When the lane holds no state.
+    pub fn lane_first_non_finite(&self, lane: usize) -> Option<usize> {
+        self.lane_view(lane).first_non_finite()
+    }
+
+    /// Re-interleaves `xm`, `vm`, `am` with stride `to`: the lanes below both strides keep their
+    /// values, the new columns are zeros, and the lanes from `to` on lose their states.
+    fn relayout(&mut self, to: usize) {
+        let (n, from) = (self.n, self.layout);
+        if to == from {
+            return;
+        }
+        for m in [&mut self.xm, &mut self.vm, &mut self.am] {
+            if to < from {
+                // Rows in ascending order: row i moves down, over rows already moved.
+                for i in 0..n {
+                    m.copy_within(i * from..i * from + to, i * to);
+                }
+            } else {
+                // Rows in descending order: row i moves up, over rows already moved.
+                for i in (0..n).rev() {
+                    m.copy_within(i * from..i * from + from, i * to);
+                    m[i * to + from..(i + 1) * to].fill(0.0);
+                }
+            }
+        }
+        for l in to..from {
+            if let Some(lane) = self.lanes.get_mut(l) {
+                lane.loaded = false;
+            }
+            self.finite[l] = false;
+        }
+        self.layout = to;
     }
 
     /// Newton iteration counts of lane `lane` since it was started.
@@ -477,9 +604,22 @@ impl BatchNewmark {
         self.lanes[lane].stats
     }
 
-    /// Exchanges the per-lane scratch and statistics of lanes `a` and `b` (for a driver that
-    /// moves its lanes).
+    /// Exchanges the states, per-lane scratch and statistics of lanes `a` and `b` (for a driver
+    /// that moves its lanes).
     pub fn swap_lanes(&mut self, a: usize, b: usize) {
+        if a == b {
+            return;
+        }
+        let high = a.max(b);
+        if high >= self.layout {
+            self.relayout(lane_stride(high + 1));
+        }
+        let s = self.layout;
+        for m in [&mut self.xm, &mut self.vm, &mut self.am] {
+            for row in m[..self.n * s].chunks_exact_mut(s) {
+                row.swap(a, b);
+            }
+        }
         self.lanes.swap(a, b);
         self.forces.swap(a, b);
         self.force_clean.swap(a, b);
@@ -494,39 +634,33 @@ impl BatchNewmark {
         self.finite[lane]
     }
 
-    /// Advances every lane `l` with `systems[l] = Some(sys)` by `dt`: `states[l]` (started with
-    /// [`BatchNewmark::start_lane`] for `sys`) becomes the state at `t + dt`, exactly as
+    /// Advances every lane `l` with `systems[l] = Some(sys)` by `dt`: the lane's state (started
+    /// with [`BatchNewmark::start_lane`] for `sys`) becomes the state at `t + dt`, exactly as
     /// [`crate::Newmark`]'s step on `sys` would make it, and `out[l]` says what happened. Lanes
-    /// with `None` are skipped (their states are not read). A lane whose step fails keeps its
-    /// state and gets [`LaneStep::Failed`]; the others are unaffected. Allocates nothing.
+    /// with `None` are skipped (their states are kept as they are). A lane whose step fails keeps
+    /// its state and gets [`LaneStep::Failed`]; the others are unaffected. Allocates nothing.
     ///
     /// Each lane's system must be the one it was started with (or one with the same
     /// [`BatchKey`] and coupling DOFs). The interleaved vectors have [`lane_stride`]`(lanes)`
     /// lanes: step with 1, 2 or a multiple of 4 lanes (3 lanes cost as much as 4); with AVX and a
-    /// multiple of 4 the step runs the fused passes described in the module docs.
+    /// multiple of 4 the step runs the fused passes described in the module docs. The lanes'
+    /// states are kept interleaved with the stride of the step, so the lanes from
+    /// `lane_stride(lanes)` on lose theirs: a driver keeps the lanes it steps at the lowest
+    /// indices ([`crate::BatchRunner`] does).
     ///
     /// # Panics
-    /// When the three slices differ in length, are empty or longer than the capacity, or a
-    /// lane's state does not fit its system.
-    pub fn step<S: System + ?Sized>(
-        &mut self,
-        systems: &[Option<&S>],
-        states: &mut [State],
-        out: &mut [LaneStep],
-    ) {
+    /// When `out` differs in length from `systems`, they are empty or longer than the capacity,
+    /// or a lane with a system holds no state or was started with a system of another shape.
+    pub fn step<S: System + ?Sized>(&mut self, systems: &[Option<&S>], out: &mut [LaneStep]) {
         let lanes = systems.len();
         assert!(
             (1..=self.capacity).contains(&lanes),
             "a step of {lanes} lanes in a batch of {}",
             self.capacity
         );
-        assert!(
-            states.len() == lanes && out.len() == lanes,
-            "{lanes} systems, {} states, {} outcomes",
-            states.len(),
-            out.len()
-        );
+        assert!(out.len() == lanes, "{lanes} systems, {} outcomes", out.len());
         let stride = lane_stride(lanes);
+        self.relayout(stride);
         let n = self.n;
         let dt = self.dt;
         let coef = Coefficients::new(dt);
@@ -535,18 +669,17 @@ impl BatchNewmark {
         for l in 0..lanes {
             out[l] = LaneStep::Idle;
             if let Some(sys) = systems[l] {
-                let state = &states[l];
-                state.assert_fits(sys);
-                assert_eq!(
-                    self.lanes[l].couplings.len(),
-                    sys.n_couplings(),
+                let lane = &self.lanes[l];
+                assert!(lane.loaded, "lane {l} holds no state: start it first");
+                assert!(
+                    sys.n_dof() == n && lane.couplings.len() == sys.n_couplings(),
                     "lane {l} was not started with this system"
                 );
                 let f = &mut self.forces[l];
                 if !self.force_clean[l] {
                     f.fill(0.0);
                 }
-                sys.add_external_force(state.t + dt, f);
+                sys.add_external_force(lane.t + dt, f);
                 out[l] = LaneStep::Stepped;
             }
         }
@@ -555,24 +688,20 @@ impl BatchNewmark {
         // r = f + M p + C q − Σ P*_j b_j, then x* = K_eff⁻¹ r.
         let len = n * stride;
         let xs = &mut self.xs[..len];
-        let zero = LaneIn {
-            x: &self.zeros,
-            v: &self.zeros,
-            a: &self.zeros,
-            f: Cell::from_mut(&mut self.zero_force[..]).as_slice_of_cells(),
-        };
-        let mut src = [zero; MAX_LANES_PADDED];
+        let zero_force = Cell::from_mut(&mut self.zero_force[..]).as_slice_of_cells();
+        let mut forces: [&[Cell<f64>]; MAX_LANES_PADDED] = [zero_force; MAX_LANES_PADDED];
         for (l, f) in self.forces.iter_mut().enumerate().take(lanes) {
             if systems[l].is_some() {
-                let s = &states[l];
-                src[l] = LaneIn {
-                    x: &s.x,
-                    v: &s.v,
-                    a: &s.a,
-                    f: Cell::from_mut(&mut f[..]).as_slice_of_cells(),
-                };
+                forces[l] = Cell::from_mut(&mut f[..]).as_slice_of_cells();
             }
         }
+        let src = Sources::new(
+            &self.xm[..len],
+            &self.vm[..len],
+            &self.am[..len],
+            &forces[..stride],
+            n,
+        );
         #[cfg(target_arch = "x86_64")]
         let fused = self.avx && avx_available() && stride.is_multiple_of(4);
         #[cfg(not(target_arch = "x86_64"))]
@@ -583,22 +712,22 @@ impl BatchNewmark {
             self.terms.clear();
             for l in 0..lanes {
                 if let Some(sys) = systems[l] {
-                    let state = &states[l];
+                    let LaneScratch {
+                        couplings,
+                        t,
+                        coupling_force,
+                        ..
+                    } = &mut self.lanes[l];
                     let terms = &mut self.terms;
-                    self.lanes[l].couplings.predict_with(
-                        sys,
-                        state.t + dt,
-                        &state.coupling_force,
-                        |dof, value| {
-                            let seq = terms.len();
-                            terms.push(Term {
-                                dof,
-                                seq,
-                                lane: l,
-                                value,
-                            });
-                        },
-                    );
+                    couplings.predict_with(sys, *t + dt, coupling_force, |dof, value| {
+                        let seq = terms.len();
+                        terms.push(Term {
+                            dof,
+                            seq,
+                            lane: l,
+                            value,
+                        });
+                    });
                 }
             }
             self.terms.sort_unstable_by_key(|t| (t.dof, t.seq));
@@ -610,7 +739,7 @@ impl BatchNewmark {
             {
                 let ops = avx_tiles::Operands {
                     coef: &coef,
-                    src: &src[..stride],
+                    src: &src,
                     mass: &self.mass,
                     damping: &self.damping,
                     keff: &self.keff,
@@ -625,7 +754,7 @@ impl BatchNewmark {
             }
         } else {
             let (p, q) = (&mut self.p[..len], &mut self.q[..len]);
-            gather(&coef, &src[..stride], p, q, xs, n, stride);
+            gather(&coef, &src, p, q, xs, stride);
             for (clean, sys) in self.force_clean.iter_mut().zip(systems) {
                 *clean &= sys.is_none();
             }
@@ -641,10 +770,9 @@ impl BatchNewmark {
             );
             for l in 0..lanes {
                 if let Some(sys) = systems[l] {
-                    let state = &states[l];
-                    self.lanes[l]
-                        .couplings
-                        .predict(sys, state.t + dt, &state.coupling_force, xs, stride, l);
+                    let lane = &mut self.lanes[l];
+                    lane.couplings
+                        .predict(sys, lane.t + dt, &lane.coupling_force, xs, stride, l);
                 }
             }
             self.keff.solve_in_place_batch_with(xs, stride, self.avx);
@@ -653,171 +781,273 @@ impl BatchNewmark {
         // Newton per lane, then the correction from the cached columns.
         for l in 0..lanes {
             let Some(sys) = systems[l] else { continue };
-            let scratch = &mut self.lanes[l];
-            if scratch.couplings.len() == 0 {
+            let lane = &mut self.lanes[l];
+            if lane.couplings.len() == 0 {
                 continue;
             }
-            let state = &mut states[l];
-            let t1 = state.t + dt;
-            match scratch
+            let t1 = lane.t + dt;
+            match lane
                 .couplings
                 .solve(sys, t1, &self.newton, &self.columns, xs, stride, l)
             {
                 Ok(iterations) => {
-                    let stats = &mut scratch.stats;
+                    let stats = &mut lane.stats;
                     stats.steps += 1;
                     stats.last_iterations = iterations;
                     stats.max_iterations = stats.max_iterations.max(iterations);
                     stats.total_iterations += iterations;
-                    scratch.couplings.correct(
+                    lane.couplings.correct(
                         &self.columns,
                         xs,
                         stride,
                         l,
-                        &mut state.coupling_force,
-                        &mut state.gap,
+                        &mut lane.coupling_force,
+                        &mut lane.gap,
                     );
                 }
                 Err(e) => out[l] = LaneStep::Failed(e),
             }
         }
 
-        // a₊ = 4/dt² (x₊ − x) − 4/dt v − a;  v₊ = v + dt/2 (a + a₊), into the lanes' states.
-        let mut dst: [Option<&mut State>; MAX_LANES_PADDED] = std::array::from_fn(|_| None);
-        for (l, state) in states.iter_mut().enumerate() {
-            if out[l] == LaneStep::Stepped {
-                state.t += dt;
-                dst[l] = Some(state);
+        // a₊ = 4/dt² (x₊ − x) − 4/dt v − a;  v₊ = v + dt/2 (a + a₊), in the interleaved states.
+        // Every column is updated in one pass when each is a stepped lane or holds no state (its
+        // zeros stay zeros); otherwise lane by lane.
+        let mut all = true;
+        for l in 0..stride {
+            let stepped = l < lanes && out[l] == LaneStep::Stepped;
+            if stepped {
+                self.lanes[l].t += dt;
             }
+            all &= stepped || !self.lanes.get(l).is_some_and(|l| l.loaded);
         }
         self.finite.fill(false);
-        scatter(
-            &coef,
-            &mut dst[..stride],
-            xs,
-            n,
-            stride,
-            self.avx,
-            &mut self.finite,
-        );
+        let state = Interleaved {
+            x: &mut self.xm[..len],
+            v: &mut self.vm[..len],
+            a: &mut self.am[..len],
+        };
+        if all {
+            update(&coef, state, xs, stride, self.avx, &mut self.finite[..stride]);
+        } else {
+            for (l, outcome) in out.iter().enumerate() {
+                if *outcome == LaneStep::Stepped {
+                    update_lane(&coef, &mut *state.x, &mut *state.v, &mut *state.a, xs, stride, l);
+                }
+            }
+        }
     }
 }
 
 /// Room for the padding lanes of [`MAX_LANES`] lanes.
 const MAX_LANES_PADDED: usize = MAX_LANES.div_ceil(4) * 4;
 
-/// One lane's inputs to the right-hand side.
-#[derive(Clone, Copy)]
-struct LaneIn<'a> {
+/// The inputs of a step's right-hand side: the lanes' x, v, a (interleaved) and each lane's
+/// external force (cells: the fused pass zeroes it as it reads it, see
+/// `BatchNewmark::force_clean`), checked to fit `n` DOFs of `f.len()` lanes.
+struct Sources<'a, 'b> {
     x: &'a [f64],
     v: &'a [f64],
     a: &'a [f64],
-    /// The external force (cells: the fused pass zeroes it as it reads it, see
-    /// `BatchNewmark::force_clean`).
-    f: &'a [Cell<f64>],
+    f: &'a [&'b [Cell<f64>]],
+    n: usize,
 }
 
-/// `p`, `q` and `xs = f` of every lane of `src` into the interleaved vectors.
-fn gather(
-    c: &Coefficients,
-    src: &[LaneIn],
-    p: &mut [f64],
-    q: &mut [f64],
-    xs: &mut [f64],
-    n: usize,
-    stride: usize,
-) {
-    debug_assert!(src.len() == stride && p.len() == n * stride);
+impl<'a, 'b> Sources<'a, 'b> {
+    /// # Panics
+    /// When a vector is too short for `n` DOFs of `f.len()` lanes.
+    fn new(x: &'a [f64], v: &'a [f64], a: &'a [f64], f: &'a [&'b [Cell<f64>]], n: usize) -> Self {
+        let len = n * f.len();
+        assert!(x.len() >= len && v.len() >= len && a.len() >= len);
+        assert!(f.iter().all(|f| f.len() >= n));
+        Sources { x, v, a, f, n }
+    }
+}
+
+/// The lanes' x, v, a, interleaved.
+struct Interleaved<'a> {
+    x: &'a mut [f64],
+    v: &'a mut [f64],
+    a: &'a mut [f64],
+}
+
+/// `p`, `q` (from the interleaved x, v, a: one operation per entry, the single-job formula)
+/// and `xs = f` of every lane of `src`.
+fn gather(c: &Coefficients, src: &Sources, p: &mut [f64], q: &mut [f64], xs: &mut [f64], stride: usize) {
+    let n = src.n;
+    let len = n * stride;
+    for ((((p, q), &x), &v), &a) in p[..len]
+        .iter_mut()
+        .zip(&mut q[..len])
+        .zip(&src.x[..len])
+        .zip(&src.v[..len])
+        .zip(&src.a[..len])
+    {
+        *p = c.x * x + c.v * v + a;
+        *q = c.q * x + v;
+    }
     if stride == 1 {
-        // The plain layout: Newmark's own loop.
-        let s = &src[0];
-        for (((((p, q), xs), &x), &v), (&a, f)) in p
-            .iter_mut()
-            .zip(q.iter_mut())
-            .zip(xs.iter_mut())
-            .zip(s.x)
-            .zip(s.v)
-            .zip(s.a.iter().zip(s.f))
-        {
-            *p = c.x * x + c.v * v + a;
-            *q = c.q * x + v;
+        for (xs, f) in xs[..n].iter_mut().zip(src.f[0]) {
             *xs = f.get();
         }
         return;
     }
-    // Portable (the AVX path gathers inside `avx_tiles::rhs_forward`): DOF tiles, so that the interleaved rows being written stay in the L1 cache while
-    // every lane fills its column of them.
+    // DOF tiles, so that the interleaved rows being written stay in the L1 cache while every lane
+    // fills its column of them.
     const TILE: usize = 64;
     for i0 in (0..n).step_by(TILE) {
         let i1 = (i0 + TILE).min(n);
-        for (l, s) in src.iter().enumerate() {
+        for (l, f) in src.f.iter().enumerate() {
             for i in i0..i1 {
-                let (x, v, a) = (s.x[i], s.v[i], s.a[i]);
-                p[i * stride + l] = c.x * x + c.v * v + a;
-                q[i * stride + l] = c.q * x + v;
-                xs[i * stride + l] = s.f[i].get();
+                xs[i * stride + l] = f[i].get();
             }
         }
     }
 }
 
-/// The update of every lane of `dst` that is `Some` from its column of `xs` (the corrected
-/// `x₊`): Newmark's `a₊`, `v₊`, `x₊`, with the same operations.
-/// `finite[l]` is set when the update proved lane l's new x, v and a finite (the AVX path sums
-/// them on the way); it is left false otherwise.
-fn scatter(
-    c: &Coefficients,
-    dst: &mut [Option<&mut State>],
-    xs: &[f64],
-    n: usize,
-    stride: usize,
-    avx: bool,
-    finite: &mut [bool],
-) {
-    debug_assert!(dst.len() == stride && xs.len() == n * stride);
-    if stride == 1 {
-        if let Some(state) = dst[0].as_deref_mut() {
-            update_lane(c, state, xs, 1, 0, 0);
-        }
-        return;
-    }
+/// The update of every column of the interleaved state from `xs` (the corrected `x₊`):
+/// Newmark's `a₊`, `v₊`, `x₊`, with the same operations. `finite[l]` becomes true when the new
+/// x, v and a of lane l are proved finite (each of the lane's partial sums of `x + v + a`, taken
+/// on the way, is finite), false otherwise.
+fn update(c: &Coefficients, s: Interleaved, xs: &[f64], stride: usize, avx: bool, finite: &mut [bool]) {
     #[cfg(target_arch = "x86_64")]
     if avx && avx_available() && stride.is_multiple_of(4) {
-        // SAFETY: the only precondition of an AVX function is a CPU with AVX, checked above.
-        unsafe { avx_tiles::scatter(c, dst, xs, n, stride, finite) };
+        macro_rules! by_groups {
+            ($($g:literal)+) => {
+                match stride / 4 {
+                    // SAFETY: the only precondition of an AVX function is a CPU with AVX,
+                    // checked above.
+                    $($g => unsafe { avx_tiles::update::<$g>(c, s, xs, finite) },)+
+                    g => unreachable!("{g} groups of four lanes: at most MAX_LANES lanes"),
+                }
+            };
+        }
+        by_groups!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16);
         return;
     }
     let _ = avx;
-    for (l, state) in dst.iter_mut().enumerate() {
-        if let Some(state) = state.as_deref_mut() {
-            update_lane(c, state, xs, stride, l, 0);
+    update_portable(c, s, xs, stride, finite);
+}
+
+fn update_portable(c: &Coefficients, s: Interleaved, xs: &[f64], stride: usize, finite: &mut [bool]) {
+    if 8 % stride == 0 {
+        update_chunks::<8>(c, s, xs, stride, finite);
+    } else if 16 % stride == 0 {
+        update_chunks::<16>(c, s, xs, stride, finite);
+    } else if stride.is_multiple_of(4) && (stride / 4).is_multiple_of(2) {
+        update_chunks_wide::<8>(c, s, xs, stride, finite);
+    } else {
+        update_chunks_wide::<4>(c, s, xs, stride, finite);
+    }
+}
+
+/// The update of one entry (Newmark's loop body); returns `x₊ + v₊ + a₊`.
+#[inline(always)]
+fn update_entry(c: &Coefficients, x: &mut f64, v: &mut f64, a: &mut f64, x1: f64) -> f64 {
+    let (x0, v0, a0) = (*x, *v, *a);
+    let a1 = c.x * (x1 - x0) - c.v * v0 - a0;
+    let v1 = v0 + c.half_dt * (a0 + a1);
+    *x = x1;
+    *v = v1;
+    *a = a1;
+    x1 + v1 + a1
+}
+
+/// [`update`] in chunks of `W` entries, `W` a multiple of the stride: entry `k` of a chunk
+/// belongs to lane `k % stride`, so `W` independent sums check every lane.
+#[inline(always)]
+fn update_chunks<const W: usize>(
+    c: &Coefficients,
+    s: Interleaved,
+    xs: &[f64],
+    stride: usize,
+    finite: &mut [bool],
+) {
+    let len = s.x.len();
+    let (xc, xr) = s.x.as_chunks_mut::<W>();
+    let (vc, vr) = s.v.as_chunks_mut::<W>();
+    let (ac, ar) = s.a.as_chunks_mut::<W>();
+    let (sc, sr) = xs[..len].as_chunks::<W>();
+    let mut acc = [0.0_f64; W];
+    for (((x, v), a), x1) in xc.iter_mut().zip(vc).zip(ac).zip(sc) {
+        for k in 0..W {
+            acc[k] += update_entry(c, &mut x[k], &mut v[k], &mut a[k], x1[k]);
         }
     }
-}
-
-/// The update of one lane at the DOFs `from..` (Newmark's loop, through the stride).
-#[inline]
-fn update_lane(c: &Coefficients, state: &mut State, xs: &[f64], stride: usize, lane: usize, from: usize) {
-    let rows = xs[from * stride..].chunks_exact(stride);
-    let (x, v, a) = (&mut state.x[from..], &mut state.v[from..], &mut state.a[from..]);
-    for (((x, v), a), row) in x.iter_mut().zip(v.iter_mut()).zip(a.iter_mut()).zip(rows) {
-        let x1 = row[lane];
-        let (x0, v0, a0) = (*x, *v, *a);
-        let a1 = c.x * (x1 - x0) - c.v * v0 - a0;
-        *x = x1;
-        *v = v0 + c.half_dt * (a0 + a1);
-        *a = a1;
+    let mut tail = [0.0_f64; W];
+    for (k, (((x, v), a), &x1)) in xr.iter_mut().zip(vr).zip(ar).zip(sr).enumerate() {
+        tail[k] = update_entry(c, x, v, a, x1);
+    }
+    for (l, f) in finite.iter_mut().enumerate().take(stride) {
+        *f = (l..W)
+            .step_by(stride)
+            .all(|k| acc[k].is_finite() && tail[k].is_finite());
     }
 }
 
-/// The AVX versions of [`gather`] and [`scatter`]: four lanes by four DOFs at a time, moved
-/// between the lanes' vectors and the interleaved rows by 4 × 4 register transposes (storing a
-/// lane's four values and loading a row's four would stall on store forwarding). The arithmetic
-/// is the portable code's, one IEEE operation per intrinsic in the same order.
+/// [`update`] for a stride that `W` divides: rows of `stride` entries in chunks of `W`, one sum
+/// per lane (kept in memory between rows).
+#[inline(always)]
+fn update_chunks_wide<const W: usize>(
+    c: &Coefficients,
+    s: Interleaved,
+    xs: &[f64],
+    stride: usize,
+    finite: &mut [bool],
+) {
+    debug_assert!(stride.is_multiple_of(W));
+    let mut acc = [0.0_f64; MAX_LANES_PADDED];
+    let rows =
+        s.x.chunks_exact_mut(stride)
+            .zip(s.v.chunks_exact_mut(stride))
+            .zip(s.a.chunks_exact_mut(stride))
+            .zip(xs.chunks_exact(stride));
+    for (((x, v), a), x1) in rows {
+        let chunks = x
+            .as_chunks_mut::<W>()
+            .0
+            .iter_mut()
+            .zip(v.as_chunks_mut::<W>().0)
+            .zip(a.as_chunks_mut::<W>().0)
+            .zip(x1.as_chunks::<W>().0)
+            .zip(acc.as_chunks_mut::<W>().0);
+        for ((((x, v), a), x1), acc) in chunks {
+            for k in 0..W {
+                acc[k] += update_entry(c, &mut x[k], &mut v[k], &mut a[k], x1[k]);
+            }
+        }
+    }
+    for (f, acc) in finite.iter_mut().zip(&acc).take(stride) {
+        *f = acc.is_finite();
+    }
+}
+
+/// The update of one lane (Newmark's loop, through the stride).
+fn update_lane(
+    c: &Coefficients,
+    x: &mut [f64],
+    v: &mut [f64],
+    a: &mut [f64],
+    xs: &[f64],
+    stride: usize,
+    lane: usize,
+) {
+    let rows = x
+        .chunks_exact_mut(stride)
+        .zip(v.chunks_exact_mut(stride))
+        .zip(a.chunks_exact_mut(stride))
+        .zip(xs.chunks_exact(stride));
+    for (((x, v), a), x1) in rows {
+        update_entry(c, &mut x[lane], &mut v[lane], &mut a[lane], x1[lane]);
+    }
+}
+
+/// The AVX part of the fused right-hand side pass: the gather of p and q from the interleaved
+/// state (one IEEE operation per intrinsic, in the portable code's order) and of the lanes'
+/// forces into the interleaved rows (4 × 4 register transposes: storing a lane's four values and
+/// loading a row's four would stall on store forwarding).
 ///
 /// The loops address memory through raw pointers: the bounds are checked once, before the loops,
-/// so that the tile loads and stores carry no per-access checks (which, with sixteen input
-/// streams, kept the compiler from holding the tiles in registers).
+/// so that the tile loads and stores carry no per-access checks.
 #[cfg(target_arch = "x86_64")]
 mod avx_tiles {
     use core::arch::x86_64::{
@@ -826,11 +1056,10 @@ mod avx_tiles {
         _mm256_sub_pd, _mm256_unpackhi_pd, _mm256_unpacklo_pd, _CMP_NEQ_UQ,
     };
 
-    use super::{update_lane, Coefficients, LaneIn, RowWindow, Term, GATHER_ROWS, WINDOW_ROWS};
+    use super::{Coefficients, Interleaved, RowWindow, Sources, Term, GATHER_ROWS, WINDOW_ROWS};
     use crate::block_cholesky::{solve_avx_lanes, BlockCholesky};
     use crate::blocktri::lanes_avx::strip_fused;
     use crate::blocktri::{by_block_size_lanes, BlockTri};
-    use crate::state::State;
 
     /// The transpose of the 4 × 4 matrix whose rows are `r`.
     #[inline]
@@ -846,25 +1075,6 @@ mod avx_tiles {
             _mm256_permute2f128_pd::<0x31>(t0, t2),
             _mm256_permute2f128_pd::<0x31>(t1, t3),
         ]
-    }
-
-    /// Lanes whose inputs were checked to hold at least `n` values each: the one check of the
-    /// bounds the tile loops rely on.
-    pub(super) struct Sources<'a, 'b> {
-        lanes: &'a [LaneIn<'b>],
-        n: usize,
-    }
-
-    impl<'a, 'b> Sources<'a, 'b> {
-        /// # Panics
-        /// When an input holds fewer than `n` values or the lanes are not a multiple of 4.
-        pub(super) fn new(lanes: &'a [LaneIn<'b>], n: usize) -> Self {
-            assert!(lanes.len().is_multiple_of(4));
-            for s in lanes {
-                assert!(s.x.len() >= n && s.v.len() >= n && s.a.len() >= n && s.f.len() >= n);
-            }
-            Sources { lanes, n }
-        }
     }
 
     /// Rows `from .. to` (`from` a multiple of 4; `to` one too, or `n`) of p and q into `p` and
@@ -883,53 +1093,35 @@ mod avx_tiles {
         to: usize,
     ) {
         let n = src.n;
-        assert!(src.lanes.len() == stride);
+        assert!(src.f.len() == stride);
         assert!(from.is_multiple_of(4) && base <= from && from <= to && to <= n);
         assert!(p.len() >= (to - base) * stride && q.len() >= (to - base) * stride && xs.len() >= n * stride);
-        let (cx, cv, cq) = (_mm256_set1_pd(c.x), _mm256_set1_pd(c.v), _mm256_set1_pd(c.q));
+        // p and q: the portable gather's loop, entry by entry (vectorised by the compiler).
+        let (lo, hi) = (from * stride, to * stride);
+        let w = (from - base) * stride..(to - base) * stride;
+        for ((((p, q), &x), &v), &a) in p[w.clone()]
+            .iter_mut()
+            .zip(&mut q[w])
+            .zip(&src.x[lo..hi])
+            .zip(&src.v[lo..hi])
+            .zip(&src.a[lo..hi])
+        {
+            *p = c.x * x + c.v * v + a;
+            *q = c.q * x + v;
+        }
         let n4 = n - n % 4;
         let tiles_to = to.min(n4);
-        let (pp, qp, fp) = (p.as_mut_ptr(), q.as_mut_ptr(), xs.as_mut_ptr());
+        let fp = xs.as_mut_ptr();
         for g in (0..stride).step_by(4) {
-            let s: &[LaneIn; 4] = src.lanes[g..g + 4].try_into().expect("four lanes");
-            let x = [s[0].x.as_ptr(), s[1].x.as_ptr(), s[2].x.as_ptr(), s[3].x.as_ptr()];
-            let v = [s[0].v.as_ptr(), s[1].v.as_ptr(), s[2].v.as_ptr(), s[3].v.as_ptr()];
-            let a = [s[0].a.as_ptr(), s[1].a.as_ptr(), s[2].a.as_ptr(), s[3].a.as_ptr()];
+            let s: &[&[core::cell::Cell<f64>]; 4] = src.f[g..g + 4].try_into().expect("four lanes");
             // Cell<f64> has the layout of f64, and the cells may be written through a shared
             // reference: the pointers read the forces and zero them.
-            let f = [0, 1, 2, 3].map(|l| s[l].f.as_ptr() as *mut f64);
+            let f = [0, 1, 2, 3].map(|l| s[l].as_ptr() as *mut f64);
             for i in (from..tiles_to).step_by(4) {
-                // Three phases per tile (p and q, then f), so that the live values fit in the
-                // sixteen registers.
-                let mut pv = [cx; 4];
-                let mut qv = [cx; 4];
+                let mut fv = [_mm256_setzero_pd(); 4];
                 for l in 0..4 {
-                    // SAFETY: i + 4 ≤ n4 ≤ n, and every input holds at least n values (checked
+                    // SAFETY: i + 4 ≤ n4 ≤ n, and every force holds at least n values (checked
                     // when `src` was made).
-                    let (xl, vl, al) = unsafe {
-                        (
-                            _mm256_loadu_pd(x[l].add(i)),
-                            _mm256_loadu_pd(v[l].add(i)),
-                            _mm256_loadu_pd(a[l].add(i)),
-                        )
-                    };
-                    // c.x * x + c.v * v + a and c.q * x + v, left to right.
-                    pv[l] = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(cx, xl), _mm256_mul_pd(cv, vl)), al);
-                    qv[l] = _mm256_add_pd(_mm256_mul_pd(cq, xl), vl);
-                }
-                let (pt, qt) = (transpose(pv), transpose(qv));
-                for r in 0..4 {
-                    let at = (i + r - base) * stride + g;
-                    // SAFETY: i + r < to, so at + 4 ≤ (to − base) · stride (g + 4 ≤ stride),
-                    // within p and q (asserted).
-                    unsafe {
-                        _mm256_storeu_pd(pp.add(at), pt[r]);
-                        _mm256_storeu_pd(qp.add(at), qt[r]);
-                    }
-                }
-                let mut fv = [cx; 4];
-                for l in 0..4 {
-                    // SAFETY: as for x, v and a above.
                     let fl = unsafe { _mm256_loadu_pd(f[l].add(i)) };
                     fv[l] = fl;
                     // Leave the force +0.0 where it was not (a nonzero or NaN value, or a set
@@ -947,23 +1139,70 @@ mod avx_tiles {
                 }
             }
             for i in tiles_to.max(from)..to {
-                for (l, s) in s.iter().enumerate() {
-                    let (x, v, a) = (s.x[i], s.v[i], s.a[i]);
-                    p[(i - base) * stride + g + l] = c.x * x + c.v * v + a;
-                    q[(i - base) * stride + g + l] = c.q * x + v;
-                    xs[i * stride + g + l] = s.f[i].get();
-                    if s.f[i].get().to_bits() != 0 {
-                        s.f[i].set(0.0);
+                for (l, f) in s.iter().enumerate() {
+                    xs[i * stride + g + l] = f[i].get();
+                    if f[i].get().to_bits() != 0 {
+                        f[i].set(0.0);
                     }
                 }
             }
         }
     }
 
+    /// [`super::update`] for a stride of `4 · G` lanes: the portable code's operations on four
+    /// lanes per intrinsic, with one sum of `x₊ + v₊ + a₊` per lane.
+    #[target_feature(enable = "avx")]
+    pub(super) fn update<const G: usize>(c: &Coefficients, s: Interleaved, xs: &[f64], finite: &mut [bool]) {
+        let stride = 4 * G;
+        let len = s.x.len();
+        assert!(len.is_multiple_of(stride) && s.v.len() == len && s.a.len() == len);
+        assert!(xs.len() >= len && finite.len() >= stride);
+        let (cx, cv, ch) = (
+            _mm256_set1_pd(c.x),
+            _mm256_set1_pd(c.v),
+            _mm256_set1_pd(c.half_dt),
+        );
+        let (xp, vp, ap, sp) = (s.x.as_mut_ptr(), s.v.as_mut_ptr(), s.a.as_mut_ptr(), xs.as_ptr());
+        let mut acc = [_mm256_setzero_pd(); G];
+        for r in (0..len).step_by(stride) {
+            for (g, acc) in acc.iter_mut().enumerate() {
+                let j = r + 4 * g;
+                // SAFETY: j + 4 ≤ len, within x, v, a and xs (asserted); x, v and a are
+                // distinct slices, xs another.
+                unsafe {
+                    let (x0, v0, a0, x1) = (
+                        _mm256_loadu_pd(xp.add(j)),
+                        _mm256_loadu_pd(vp.add(j)),
+                        _mm256_loadu_pd(ap.add(j)),
+                        _mm256_loadu_pd(sp.add(j)),
+                    );
+                    // c.x * (x1 − x0) − c.v * v0 − a0 and v0 + c.half_dt * (a0 + a1).
+                    let a1 = _mm256_sub_pd(
+                        _mm256_sub_pd(_mm256_mul_pd(cx, _mm256_sub_pd(x1, x0)), _mm256_mul_pd(cv, v0)),
+                        a0,
+                    );
+                    let v1 = _mm256_add_pd(v0, _mm256_mul_pd(ch, _mm256_add_pd(a0, a1)));
+                    _mm256_storeu_pd(xp.add(j), x1);
+                    _mm256_storeu_pd(vp.add(j), v1);
+                    _mm256_storeu_pd(ap.add(j), a1);
+                    *acc = _mm256_add_pd(*acc, _mm256_add_pd(_mm256_add_pd(x1, v1), a1));
+                }
+            }
+        }
+        for (g, acc) in acc.iter().enumerate() {
+            let mut sums = [0.0; 4];
+            // SAFETY: `sums` is four writable f64 values.
+            unsafe { _mm256_storeu_pd(sums.as_mut_ptr(), *acc) };
+            for (f, sum) in finite[4 * g..4 * g + 4].iter_mut().zip(sums) {
+                *f = sum.is_finite();
+            }
+        }
+    }
+
     /// What [`rhs_forward`] reads.
-    pub(super) struct Operands<'a> {
+    pub(super) struct Operands<'a, 'b, 'c> {
         pub(super) coef: &'a Coefficients,
-        pub(super) src: &'a [LaneIn<'a>],
+        pub(super) src: &'a Sources<'b, 'c>,
         pub(super) mass: &'a BlockTri,
         pub(super) damping: &'a BlockTri,
         pub(super) keff: &'a BlockCholesky,
@@ -989,7 +1228,7 @@ mod avx_tiles {
         let part = ops.mass.partition();
         assert!(part.same_as(ops.damping.partition()) && part.same_as(ops.keff.partition()));
         assert!(window.p.len() >= WINDOW_ROWS * stride && window.q.len() >= WINDOW_ROWS * stride);
-        let src = Sources::new(ops.src, n);
+        assert!(ops.src.n == n);
         let n_gather = n - n % GATHER_ROWS;
         let (mut base, mut gathered, mut next) = (0, 0, 0);
         for k in 0..part.n_blocks() {
@@ -1011,7 +1250,7 @@ mod avx_tiles {
                 }
                 gather_rows(
                     ops.coef,
-                    &src,
+                    ops.src,
                     &mut window.p,
                     &mut window.q,
                     base,
@@ -1041,97 +1280,5 @@ mod avx_tiles {
             "a gap involves DOF {}, beyond the system's {n}",
             ops.terms[next.min(ops.terms.len() - 1)].dof
         );
-    }
-
-    /// [`super::scatter`] for a stride that is a multiple of 4. `finite[l]` becomes true when the
-    /// new x, v and a of lane l sum to a finite value, which proves each of them finite.
-    #[target_feature(enable = "avx")]
-    pub(super) fn scatter(
-        c: &Coefficients,
-        dst: &mut [Option<&mut State>],
-        xs: &[f64],
-        n: usize,
-        stride: usize,
-        finite: &mut [bool],
-    ) {
-        assert!(stride.is_multiple_of(4) && dst.len() == stride && finite.len() >= stride);
-        assert!(xs.len() >= n * stride);
-        let (cx, cv, ch) = (
-            _mm256_set1_pd(c.x),
-            _mm256_set1_pd(c.v),
-            _mm256_set1_pd(c.half_dt),
-        );
-        let n4 = n - n % 4;
-        let xp = xs.as_ptr();
-        for g in (0..stride).step_by(4) {
-            let d: &mut [Option<&mut State>; 4] = (&mut dst[g..g + 4]).try_into().expect("four lanes");
-            let mut out = [[core::ptr::null_mut::<f64>(); 3]; 4];
-            let mut live = [false; 4];
-            for (l, state) in d.iter_mut().enumerate() {
-                if let Some(state) = state.as_deref_mut() {
-                    assert!(state.x.len() >= n && state.v.len() >= n && state.a.len() >= n);
-                    out[l] = [state.x.as_mut_ptr(), state.v.as_mut_ptr(), state.a.as_mut_ptr()];
-                    live[l] = true;
-                }
-            }
-            if !live.contains(&true) {
-                continue;
-            }
-            let zero = _mm256_sub_pd(cx, cx);
-            let mut sums = [zero; 4];
-            for i in (0..n4).step_by(4) {
-                // SAFETY: the rows i .. i + 4 at lanes g .. g + 4 lie within xs: the last ends at
-                // (i + 3) · stride + g + 4 ≤ n · stride (asserted).
-                let rows = unsafe {
-                    [
-                        _mm256_loadu_pd(xp.add(i * stride + g)),
-                        _mm256_loadu_pd(xp.add((i + 1) * stride + g)),
-                        _mm256_loadu_pd(xp.add((i + 2) * stride + g)),
-                        _mm256_loadu_pd(xp.add((i + 3) * stride + g)),
-                    ]
-                };
-                let cols = transpose(rows);
-                for l in 0..4 {
-                    if !live[l] {
-                        continue;
-                    }
-                    let [xo, vo, ao] = out[l];
-                    let x1 = cols[l];
-                    // SAFETY: i + 4 ≤ n4 ≤ n ≤ the length of each of the lane's x, v, a
-                    // (asserted), which no other pointer here addresses.
-                    let (x0, v0, a0) = unsafe {
-                        (
-                            _mm256_loadu_pd(xo.add(i)),
-                            _mm256_loadu_pd(vo.add(i)),
-                            _mm256_loadu_pd(ao.add(i)),
-                        )
-                    };
-                    // c.x * (x1 − x0) − c.v * v0 − a0 and v0 + c.half_dt * (a0 + a1).
-                    let a1 = _mm256_sub_pd(
-                        _mm256_sub_pd(_mm256_mul_pd(cx, _mm256_sub_pd(x1, x0)), _mm256_mul_pd(cv, v0)),
-                        a0,
-                    );
-                    let v1 = _mm256_add_pd(v0, _mm256_mul_pd(ch, _mm256_add_pd(a0, a1)));
-                    sums[l] = _mm256_add_pd(sums[l], _mm256_add_pd(_mm256_add_pd(x1, v1), a1));
-                    // SAFETY: as for the loads above.
-                    unsafe {
-                        _mm256_storeu_pd(xo.add(i), x1);
-                        _mm256_storeu_pd(vo.add(i), v1);
-                        _mm256_storeu_pd(ao.add(i), a1);
-                    }
-                }
-            }
-            for (l, state) in d.iter_mut().enumerate() {
-                if let Some(state) = state.as_deref_mut() {
-                    // The last DOFs: the portable update, then the check of its values.
-                    update_lane(c, state, xs, stride, g + l, n4);
-                    let mut lane_sum = [0.0; 4];
-                    // SAFETY: `lane_sum` is four writable f64 values.
-                    unsafe { _mm256_storeu_pd(lane_sum.as_mut_ptr(), sums[l]) };
-                    let tail: f64 = (n4..n).map(|i| state.x[i] + state.v[i] + state.a[i]).sum();
-                    finite[g + l] = (lane_sum.iter().sum::<f64>() + tail).is_finite();
-                }
-            }
-        }
     }
 }

@@ -10,7 +10,7 @@ use crate::batch::{lane_stride, BatchError, BatchNewmark, LaneStep, MAX_LANES};
 use crate::driver::{RunReport, StopReason};
 use crate::newmark::NewtonStats;
 use crate::recorder::Recorder;
-use crate::state::State;
+use crate::state::{State, StateView};
 use crate::system::{Gap, System};
 
 /// One lane of a [`BatchRunner`].
@@ -135,6 +135,8 @@ pub struct BatchStats {
 pub struct BatchRunner<S, R> {
     stepper: BatchNewmark,
     slots: Vec<Slot<S, R>>,
+    /// Per lane: the state the job came with, whose vectors receive the lane's final state (the
+    /// stepper holds the lane's state while it runs).
     states: Vec<State>,
     outcomes: Vec<LaneStep>,
     stats: BatchStats,
@@ -223,7 +225,7 @@ impl<S: System, R: Recorder> BatchRunner<S, R> {
         let stop = if let Some(dof) = state.first_non_finite() {
             Some(StopReason::NonFinite { t: state.t, dof })
         } else {
-            recorders.record(0, &state);
+            recorders.record(0, &self.stepper.lane_view(lane));
             (n_steps == 0).then_some(StopReason::Completed)
         };
         self.slots[lane] = Slot {
@@ -258,24 +260,20 @@ impl<S: System, R: Recorder> BatchRunner<S, R> {
             for (sys, slot) in systems.iter_mut().zip(&self.slots[..lanes]) {
                 *sys = slot.job.as_ref().map(|(s, _)| s);
             }
-            self.stepper.step(
-                &systems[..lanes],
-                &mut self.states[..lanes],
-                &mut self.outcomes[..lanes],
-            );
+            self.stepper.step(&systems[..lanes], &mut self.outcomes[..lanes]);
             self.stats.batch_steps += 1;
             self.stats.lane_steps += lanes as u64;
             self.stats.slot_steps += lane_stride(lanes) as u64;
             let mut any_finished = false;
-            for (l, ((slot, state), outcome)) in self.slots[..lanes]
+            for (l, (slot, outcome)) in self.slots[..lanes]
                 .iter_mut()
-                .zip(&self.states[..lanes])
                 .zip(&self.outcomes[..lanes])
                 .enumerate()
             {
                 match *outcome {
                     LaneStep::Idle => {}
                     LaneStep::Stepped => {
+                        let state = self.stepper.lane_view(l);
                         let non_finite = if self.stepper.known_finite(l) {
                             None
                         } else {
@@ -286,7 +284,7 @@ impl<S: System, R: Recorder> BatchRunner<S, R> {
                         } else {
                             slot.done += 1;
                             if let Some((_, recorders)) = slot.job.as_mut() {
-                                recorders.record(slot.done, state);
+                                recorders.record(slot.done, &state);
                             }
                             if slot.done == slot.n_steps {
                                 slot.stop = Some(StopReason::Completed);
@@ -308,6 +306,8 @@ impl<S: System, R: Recorder> BatchRunner<S, R> {
         let lane = self.slots.iter().position(Slot::finished)?;
         let slot = std::mem::replace(&mut self.slots[lane], Slot::free());
         let (system, recorders) = slot.job.expect("a finished lane holds its job");
+        self.stepper.read_lane(lane, &mut self.states[lane]);
+        self.stepper.release_lane(lane);
         Some(FinishedLane {
             system,
             recorders,
@@ -388,23 +388,23 @@ where
 // Recorders of a lane: any tuple, vector, box or reference of recorders is one.
 
 impl Recorder for () {
-    fn record(&mut self, _step: usize, _state: &State) {}
+    fn record(&mut self, _step: usize, _state: &StateView<'_>) {}
 }
 
 impl<T: Recorder + ?Sized> Recorder for &mut T {
-    fn record(&mut self, step: usize, state: &State) {
+    fn record(&mut self, step: usize, state: &StateView<'_>) {
         (**self).record(step, state);
     }
 }
 
 impl<T: Recorder + ?Sized> Recorder for Box<T> {
-    fn record(&mut self, step: usize, state: &State) {
+    fn record(&mut self, step: usize, state: &StateView<'_>) {
         (**self).record(step, state);
     }
 }
 
 impl<T: Recorder> Recorder for Option<T> {
-    fn record(&mut self, step: usize, state: &State) {
+    fn record(&mut self, step: usize, state: &StateView<'_>) {
         if let Some(r) = self {
             r.record(step, state);
         }
@@ -412,7 +412,7 @@ impl<T: Recorder> Recorder for Option<T> {
 }
 
 impl<T: Recorder> Recorder for Vec<T> {
-    fn record(&mut self, step: usize, state: &State) {
+    fn record(&mut self, step: usize, state: &StateView<'_>) {
         for r in self.iter_mut() {
             r.record(step, state);
         }
@@ -422,7 +422,7 @@ impl<T: Recorder> Recorder for Vec<T> {
 macro_rules! tuple_recorder {
     ($($name:ident . $idx:tt),+) => {
         impl<$($name: Recorder),+> Recorder for ($($name,)+) {
-            fn record(&mut self, step: usize, state: &State) {
+            fn record(&mut self, step: usize, state: &StateView<'_>) {
                 $(self.$idx.record(step, state);)+
             }
         }

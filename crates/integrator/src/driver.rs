@@ -79,7 +79,7 @@ where
         return report(StopReason::NonFinite { t: state.t, dof }, 0);
     }
     for r in recorders.iter_mut() {
-        r.record(0, state);
+        r.record(0, &state.view());
     }
     for k in 1..=n_steps {
         if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
@@ -98,7 +98,7 @@ where
             return report(StopReason::NonFinite { t: state.t, dof }, k - 1);
         }
         for r in recorders.iter_mut() {
-            r.record(k, state);
+            r.record(k, &state.view());
         }
     }
     report(StopReason::Completed, n_steps)

@@ -6,7 +6,8 @@
 //!
 //! # Principal types
 //! - [`System`]: the problem (matrices, the known force, the couplings and their gaps).
-//! - [`State`]: `t, x, v, a` and the coupling forces and gaps at `t`; a plain value.
+//! - [`State`]: `t, x, v, a` and the coupling forces and gaps at `t`; a plain value. Recorders
+//!   see it as a [`StateView`] (a batch lane's state is viewed in place).
 //! - [`Stepper`]: one time step of a method. [`Newmark`] (average acceleration, implicit,
 //!   unconditionally stable; Newton on the coupling forces through cached columns of the
 //!   factorised effective matrix) and [`Zhai`] (explicit two-step; refuses an unstable dt).
@@ -98,7 +99,7 @@ pub use driver::{run, RunReport, StopReason};
 pub use error::{IntegratorError, StepError};
 pub use newmark::{Newmark, NewtonOptions, NewtonStats};
 pub use recorder::{ChannelPeak, HistoryRecorder, PeakRecorder, Probe, Recorder};
-pub use state::State;
+pub use state::{Dofs, State, StateView};
 pub use stepper::Stepper;
 pub use subnormal::{flush_subnormals_enabled, set_flush_subnormals};
 pub use system::{DofShift, Gap, System, AT_REST, MAX_GAP_DOFS};

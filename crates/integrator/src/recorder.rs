@@ -2,11 +2,11 @@
 //! [`HistoryRecorder`] keeps every `stride`-th step. What they record is a [`Probe`]: a set of
 //! channels derived from the state (a force, a displacement difference, a stress, …).
 
-use crate::state::State;
+use crate::state::StateView;
 
 /// Something [`crate::run`] shows the state to: step 0 (the initial state), then every step.
 pub trait Recorder {
-    fn record(&mut self, step: usize, state: &State);
+    fn record(&mut self, step: usize, state: &StateView<'_>);
 }
 
 /// Derived output channels of a state.
@@ -14,7 +14,7 @@ pub trait Probe {
     /// Number of channels.
     fn n_channels(&self) -> usize;
     /// Writes the channel values at `state` into `out` (`n_channels` long). Must not allocate.
-    fn eval(&self, state: &State, out: &mut [f64]);
+    fn eval(&self, state: &StateView<'_>, out: &mut [f64]);
 }
 
 /// Peaks of one channel over the evaluation window.
@@ -86,7 +86,7 @@ impl<P: Probe> PeakRecorder<P> {
 }
 
 impl<P: Probe> Recorder for PeakRecorder<P> {
-    fn record(&mut self, _step: usize, state: &State) {
+    fn record(&mut self, _step: usize, state: &StateView<'_>) {
         let t = state.t;
         if !(t >= self.t_open && t <= self.t_close) {
             return;
@@ -179,7 +179,7 @@ impl<P: Probe> HistoryRecorder<P> {
 }
 
 impl<P: Probe> Recorder for HistoryRecorder<P> {
-    fn record(&mut self, step: usize, state: &State) {
+    fn record(&mut self, step: usize, state: &StateView<'_>) {
         if !step.is_multiple_of(self.stride) {
             return;
         }
@@ -194,6 +194,7 @@ impl<P: Probe> Recorder for HistoryRecorder<P> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::state::State;
 
     /// x[0] and the coupling force of coupling 0.
     struct Two;
@@ -201,7 +202,7 @@ mod tests {
         fn n_channels(&self) -> usize {
             2
         }
-        fn eval(&self, s: &State, out: &mut [f64]) {
+        fn eval(&self, s: &StateView<'_>, out: &mut [f64]) {
             out[0] = s.x[0];
             out[1] = s.coupling_force[0];
         }
@@ -221,7 +222,7 @@ mod tests {
         let xs = [10.0, 3.0, -2.0, 1.0, -9.0, 7.0];
         let mut rec = PeakRecorder::new(Two, 1.0, 3.0);
         for (k, &x) in xs.iter().enumerate() {
-            rec.record(k, &state_at(k as f64, x, 2.0 * x));
+            rec.record(k, &state_at(k as f64, x, 2.0 * x).view());
         }
         assert_eq!(rec.count(), 3);
         let p = rec.peak(0).unwrap();
@@ -234,7 +235,7 @@ mod tests {
     #[test]
     fn empty_window_has_no_peak() {
         let mut rec = PeakRecorder::new(Two, 10.0, 20.0);
-        rec.record(0, &state_at(0.0, 1.0, 1.0));
+        rec.record(0, &state_at(0.0, 1.0, 1.0).view());
         assert_eq!(rec.peak(0), None);
     }
 
@@ -242,7 +243,7 @@ mod tests {
     fn history_keeps_every_stride_th_step() {
         let mut rec = HistoryRecorder::new(Two, 7, 3);
         for k in 0..=7 {
-            rec.record(k, &state_at(0.5 * k as f64, k as f64, -(k as f64)));
+            rec.record(k, &state_at(0.5 * k as f64, k as f64, -(k as f64)).view());
         }
         assert_eq!(rec.steps(), &[0, 3, 6]);
         assert_eq!(rec.times(), &[0.0, 1.5, 3.0]);

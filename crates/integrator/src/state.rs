@@ -1,4 +1,7 @@
-//! The state of a run at one instant: a plain value that a test (or a restart) can set.
+//! The state of a run at one instant: a plain value that a test (or a restart) can set, and the
+//! read-only [`StateView`] of one that recorders and probes see.
+
+use std::ops::Index;
 
 use crate::system::System;
 
@@ -61,6 +64,18 @@ impl State {
             .min()
     }
 
+    /// The read-only view of this state that recorders and probes see.
+    pub fn view(&self) -> StateView<'_> {
+        StateView {
+            t: self.t,
+            x: Dofs::new(&self.x),
+            v: Dofs::new(&self.v),
+            a: Dofs::new(&self.a),
+            coupling_force: &self.coupling_force,
+            gap: &self.gap,
+        }
+    }
+
     /// Panics unless the vectors fit `sys`: a state of the wrong size is a programming error.
     pub(crate) fn assert_fits<S: System + ?Sized>(&self, sys: &S) {
         let (n, m) = (sys.n_dof(), sys.n_couplings());
@@ -77,6 +92,154 @@ impl State {
             self.coupling_force.len(),
             self.gap.len()
         );
+    }
+}
+
+/// One vector of a state (x, v or a) seen in place: DOF `i` is `data[i · stride + lane]`. A
+/// [`State`]'s own vectors are seen with stride 1; a lane of a [`crate::BatchNewmark`] is seen in
+/// the batch's interleaved vectors, without a copy.
+#[derive(Debug, Clone, Copy)]
+pub struct Dofs<'a> {
+    data: &'a [f64],
+    stride: usize,
+    lane: usize,
+    len: usize,
+}
+
+impl<'a> Dofs<'a> {
+    /// A plain vector.
+    pub fn new(values: &'a [f64]) -> Dofs<'a> {
+        Dofs {
+            data: values,
+            stride: 1,
+            lane: 0,
+            len: values.len(),
+        }
+    }
+
+    /// Entry `(i, lane)` of `data` at `i · stride + lane`, for `i < len`.
+    ///
+    /// # Panics
+    /// When `lane >= stride` or `data` is shorter than `len · stride`.
+    pub fn strided(data: &'a [f64], stride: usize, lane: usize, len: usize) -> Dofs<'a> {
+        assert!(lane < stride, "lane {lane} of a stride of {stride}");
+        assert!(
+            data.len() >= len * stride,
+            "{} values for {len} DOFs of stride {stride}",
+            data.len()
+        );
+        Dofs {
+            data,
+            stride,
+            lane,
+            len,
+        }
+    }
+
+    /// Number of DOFs.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The value at `dof`, or `None` beyond the last DOF.
+    #[inline]
+    pub fn get(&self, dof: usize) -> Option<f64> {
+        (dof < self.len).then(|| self.data[dof * self.stride + self.lane])
+    }
+
+    /// The values in DOF order.
+    pub fn iter(&self) -> impl ExactSizeIterator<Item = f64> + 'a {
+        let (data, stride, lane) = (self.data, self.stride, self.lane);
+        (0..self.len).map(move |i| data[i * stride + lane])
+    }
+
+    /// The values as a plain slice, when they are one (stride 1).
+    pub fn as_slice(&self) -> Option<&'a [f64]> {
+        (self.stride == 1).then(|| &self.data[self.lane..self.lane + self.len])
+    }
+
+    /// The values copied into `out` (which must hold `len` values).
+    ///
+    /// # Panics
+    /// When `out.len() != self.len()`.
+    pub fn copy_to(&self, out: &mut [f64]) {
+        assert_eq!(out.len(), self.len, "{} values into {}", self.len, out.len());
+        for (o, v) in out.iter_mut().zip(self.iter()) {
+            *o = v;
+        }
+    }
+
+    /// The first DOF whose value is not finite.
+    fn first_non_finite(&self) -> Option<usize> {
+        self.iter().position(|z| !z.is_finite())
+    }
+}
+
+impl Index<usize> for Dofs<'_> {
+    type Output = f64;
+
+    /// # Panics
+    /// When `dof >= self.len()`.
+    #[inline]
+    fn index(&self, dof: usize) -> &f64 {
+        assert!(dof < self.len, "DOF {dof} of {}", self.len);
+        &self.data[dof * self.stride + self.lane]
+    }
+}
+
+/// What a recorder or probe sees of the state at one instant ([`State::view`], or a lane of a
+/// batch in place): `t`, `x`, `v`, `a` (as [`Dofs`], read by index) and the coupling forces and
+/// gaps. One code path serves single runs and batch lanes.
+#[derive(Debug, Clone, Copy)]
+pub struct StateView<'a> {
+    pub t: f64,
+    pub x: Dofs<'a>,
+    pub v: Dofs<'a>,
+    pub a: Dofs<'a>,
+    pub coupling_force: &'a [f64],
+    pub gap: &'a [f64],
+}
+
+impl StateView<'_> {
+    /// A [`State`] holding a copy of the viewed values.
+    pub fn to_state(&self) -> State {
+        let mut s = State::zeros(self.x.len(), self.coupling_force.len());
+        self.copy_to(&mut s);
+        s
+    }
+
+    /// The viewed values copied into `state`, whose vectors are resized to fit (no allocation when
+    /// they already have the room).
+    pub fn copy_to(&self, state: &mut State) {
+        state.t = self.t;
+        for (dst, src) in [
+            (&mut state.x, &self.x),
+            (&mut state.v, &self.v),
+            (&mut state.a, &self.a),
+        ] {
+            dst.resize(src.len(), 0.0);
+            src.copy_to(dst);
+        }
+        state.coupling_force.clear();
+        state.coupling_force.extend_from_slice(self.coupling_force);
+        state.gap.clear();
+        state.gap.extend_from_slice(self.gap);
+    }
+
+    /// [`State::first_non_finite`] of the viewed state (the DOF-by-DOF search).
+    pub fn first_non_finite(&self) -> Option<usize> {
+        [
+            self.x.first_non_finite(),
+            self.v.first_non_finite(),
+            self.a.first_non_finite(),
+        ]
+        .into_iter()
+        .flatten()
+        .min()
     }
 }
 

@@ -9,8 +9,8 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use common::{chain, Coupling, Law, Path, TestSystem};
 use railsweep_integrator::{
-    run, HistoryRecorder, Newmark, NewtonOptions, PeakRecorder, Probe, Recorder, State, Stepper, StopReason,
-    SymBand, Zhai, ZhaiOptions,
+    run, HistoryRecorder, Newmark, NewtonOptions, PeakRecorder, Probe, Recorder, State, StateView, Stepper,
+    StopReason, SymBand, Zhai, ZhaiOptions,
 };
 
 struct Counting;
@@ -65,7 +65,7 @@ impl Probe for Channels {
     fn n_channels(&self) -> usize {
         6
     }
-    fn eval(&self, s: &State, out: &mut [f64]) {
+    fn eval(&self, s: &StateView<'_>, out: &mut [f64]) {
         out[..2].copy_from_slice(&s.coupling_force);
         out[2..4].copy_from_slice(&s.gap);
         out[4] = s.x[10];

@@ -10,7 +10,7 @@ use common::slab_track::{p0, Contact, SlabTrack, TrackSpec, WHEELS};
 use railsweep_integrator::{
     lane_stride, run, run_batch, set_flush_subnormals, Advance, BatchError, BatchKey, BatchNewmark,
     BatchRunner, BlockCholesky, BlockTri, FinishedLane, HistoryRecorder, Newmark, NewtonOptions, NewtonStats,
-    PeakRecorder, Probe, Recorder, RunReport, State, Stepper, StopReason, SymBand,
+    PeakRecorder, Probe, Recorder, RunReport, State, StateView, Stepper, StopReason, SymBand,
 };
 
 const DT: f64 = 1e-4;
@@ -38,9 +38,12 @@ fn mix(h: u64, w: u64) -> u64 {
 }
 
 /// The bits of everything in a state, hashed.
-fn state_hash(s: &State) -> u64 {
+fn state_hash(s: &StateView<'_>) -> u64 {
     let mut h = mix(0xcbf2_9ce4_8422_2325, s.t.to_bits());
-    for v in [&s.x, &s.v, &s.a, &s.coupling_force, &s.gap] {
+    for v in [s.x, s.v, s.a] {
+        h = v.iter().fold(mix(h, v.len() as u64), |h, z| mix(h, z.to_bits()));
+    }
+    for v in [s.coupling_force, s.gap] {
         h = v.iter().fold(mix(h, v.len() as u64), |h, z| mix(h, z.to_bits()));
     }
     h
@@ -52,7 +55,7 @@ fn state_hash(s: &State) -> u64 {
 struct Trace(Vec<(usize, u64)>);
 
 impl Recorder for Trace {
-    fn record(&mut self, step: usize, state: &State) {
+    fn record(&mut self, step: usize, state: &StateView<'_>) {
         self.0.push((step, state_hash(state)));
     }
 }
@@ -67,7 +70,7 @@ impl Probe for Channels {
     fn n_channels(&self) -> usize {
         11
     }
-    fn eval(&self, s: &State, out: &mut [f64]) {
+    fn eval(&self, s: &StateView<'_>, out: &mut [f64]) {
         out[..4].copy_from_slice(&s.coupling_force);
         out[4..8].copy_from_slice(&s.gap);
         out[8] = s.a[WHEELS[0]];
@@ -451,7 +454,7 @@ fn cancellation_stops_every_running_lane_after_a_whole_step() {
     /// Raises the flag when it records step `at`.
     struct Raise<'a>(&'a AtomicBool, usize);
     impl Recorder for Raise<'_> {
-        fn record(&mut self, step: usize, _state: &State) {
+        fn record(&mut self, step: usize, _state: &StateView<'_>) {
             if step == self.1 {
                 self.0.store(true, Ordering::Relaxed);
             }
@@ -509,8 +512,8 @@ fn cancellation_stops_every_running_lane_after_a_whole_step() {
         let reference = single(&j);
         assert_eq!(reference.recorders.0, f.recorders.0, "job {i}: states");
         assert_eq!(
-            state_hash(&reference.state),
-            state_hash(&f.state),
+            state_hash(&reference.state.view()),
+            state_hash(&f.state.view()),
             "job {i}: final state"
         );
     }

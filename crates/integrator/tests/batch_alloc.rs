@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use common::slab_track::{p0, SlabTrack, TrackSpec};
 use railsweep_integrator::{
     Advance, BatchNewmark, BatchRunner, HistoryRecorder, NewtonOptions, PeakRecorder, Probe, State,
-    StopReason,
+    StateView, StopReason,
 };
 
 struct Counting;
@@ -72,7 +72,7 @@ impl Probe for Channels {
     fn n_channels(&self) -> usize {
         5
     }
-    fn eval(&self, s: &State, out: &mut [f64]) {
+    fn eval(&self, s: &StateView<'_>, out: &mut [f64]) {
         out[..4].copy_from_slice(&s.coupling_force);
         out[4] = s.x[6];
     }

@@ -5,7 +5,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use common::{band, chain, linear};
 use railsweep_integrator::{
-    run, Newmark, NewtonOptions, Recorder, State, Stepper, StopReason, Zhai, ZhaiOptions,
+    run, Newmark, NewtonOptions, Recorder, State, StateView, Stepper, StopReason, Zhai, ZhaiOptions,
 };
 
 /// Remembers `(step, t)` of every call and raises `cancel` after step `cancel_after`.
@@ -16,7 +16,7 @@ struct Log<'a> {
 }
 
 impl Recorder for Log<'_> {
-    fn record(&mut self, step: usize, state: &State) {
+    fn record(&mut self, step: usize, state: &StateView<'_>) {
         self.seen.push((step, state.t));
         if step == self.cancel_after {
             self.cancel.store(true, Ordering::Relaxed);

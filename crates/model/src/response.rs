@@ -8,6 +8,8 @@
 //! thickness is given). Displacements are positive downward; the pad force and the layer
 //! stresses are positive in compression.
 
+use std::ops::Index;
+
 use crate::coupled::CoupledSystem;
 use crate::vehicle::{BOGIE_Z, CAR_BODY_Z, N_VEHICLE_DOF, WHEELSET_Z};
 use crate::window::WindowMap;
@@ -15,7 +17,7 @@ use crate::window::WindowMap;
 /// The value of absolute DOF `dof` of `v` at time `t`: through the moving window when there is
 /// one (crate::window), 0 — the track at rest — when the DOF is outside it.
 #[inline]
-fn at(window: &Option<WindowMap>, v: &[f64], dof: usize, t: f64) -> f64 {
+fn at<X: Index<usize, Output = f64> + ?Sized>(window: &Option<WindowMap>, v: &X, dof: usize, t: f64) -> f64 {
     match window {
         None => v[dof],
         Some(w) => w.local_dof(dof, t).map_or(0.0, |d| v[d]),
@@ -144,7 +146,16 @@ impl ResponseChannels {
     /// Writes every channel of the state at time `t` into `out` (length [`N_CHANNELS`]). The
     /// subgrade strain is NaN when the subgrade has no thickness.
     #[allow(clippy::too_many_arguments)]
-    pub fn eval_at(&self, t: f64, x: &[f64], v: &[f64], a: &[f64], contact_force_n: &[f64], out: &mut [f64]) {
+    /// The state vectors are plain slices or a [`railsweep_integrator::Dofs`] view.
+    pub fn eval_at<X: Index<usize, Output = f64> + ?Sized>(
+        &self,
+        t: f64,
+        x: &X,
+        v: &X,
+        a: &X,
+        contact_force_n: &[f64],
+        out: &mut [f64],
+    ) {
         out[ch::contact_force_w1..ch::contact_force_w1 + 4].copy_from_slice(&contact_force_n[..4]);
         out[ch::carbody_acc] = a[CAR_BODY_Z];
         out[ch::bogie_front_acc] = a[BOGIE_Z[0]];
@@ -178,8 +189,8 @@ impl railsweep_integrator::Probe for ResponseChannels {
         N_CHANNELS
     }
 
-    fn eval(&self, state: &railsweep_integrator::State, out: &mut [f64]) {
-        self.eval_at(state.t, &state.x, &state.v, &state.a, &state.coupling_force, out);
+    fn eval(&self, state: &railsweep_integrator::StateView<'_>, out: &mut [f64]) {
+        self.eval_at(state.t, &state.x, &state.v, &state.a, state.coupling_force, out);
     }
 }
 
@@ -202,7 +213,7 @@ impl railsweep_integrator::Probe for AccelerationProbe {
         FILTERED_ACCELERATIONS.len()
     }
 
-    fn eval(&self, state: &railsweep_integrator::State, out: &mut [f64]) {
+    fn eval(&self, state: &railsweep_integrator::StateView<'_>, out: &mut [f64]) {
         // Every channel, then the chosen ones by index: the channel list is the one place that
         // says which acceleration is which (a few dozen loads, nothing beside a time step).
         let mut all = [0.0; N_CHANNELS];
@@ -211,7 +222,7 @@ impl railsweep_integrator::Probe for AccelerationProbe {
             &state.x,
             &state.v,
             &state.a,
-            &state.coupling_force,
+            state.coupling_force,
             &mut all,
         );
         for (o, &c) in out.iter_mut().zip(&FILTERED_ACCELERATIONS) {
@@ -243,7 +254,7 @@ impl ContactLossCounter {
 }
 
 impl railsweep_integrator::Recorder for ContactLossCounter {
-    fn record(&mut self, _step: usize, state: &railsweep_integrator::State) {
+    fn record(&mut self, _step: usize, state: &railsweep_integrator::StateView<'_>) {
         let inside = state.t >= self.t_open && state.t <= self.t_close;
         if self.in_contact.len() != state.coupling_force.len() {
             self.in_contact = vec![true; state.coupling_force.len()];
@@ -349,7 +360,7 @@ impl railsweep_integrator::Probe for VibrationProbe {
             }
     }
 
-    fn eval(&self, state: &railsweep_integrator::State, out: &mut [f64]) {
+    fn eval(&self, state: &railsweep_integrator::StateView<'_>, out: &mut [f64]) {
         use crate::vehicle::CAR_BODY_PITCH;
         for k in 0..self.n_cars {
             let (c, o) = (N_VEHICLE_DOF * k, VIBRATION_VEHICLE_CHANNELS * k);

@@ -7,7 +7,7 @@
 
 use std::path::Path;
 
-use railsweep_integrator::{run, Newmark, NewtonOptions, Recorder, State, Stepper, System};
+use railsweep_integrator::{run, Newmark, NewtonOptions, Recorder, State, StateView, Stepper, System};
 use railsweep_model::coupled::CoupledSystem;
 use railsweep_model::vehicle::N_VEHICLE_DOF;
 use railsweep_sweep::job::runner::prepare;
@@ -64,7 +64,8 @@ fn power(sys: &CoupledSystem, s: &State) -> f64 {
 }
 
 impl Recorder for Balance<'_> {
-    fn record(&mut self, step: usize, s: &State) {
+    fn record(&mut self, step: usize, s: &StateView<'_>) {
+        let s = &s.to_state();
         let p = power(self.sys, s);
         if step == 0 {
             self.e0 = energy(self.sys, s);

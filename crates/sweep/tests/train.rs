@@ -227,7 +227,7 @@ impl railsweep_integrator::Probe for LeadForces {
     fn n_channels(&self) -> usize {
         4
     }
-    fn eval(&self, state: &railsweep_integrator::State, out: &mut [f64]) {
+    fn eval(&self, state: &railsweep_integrator::StateView<'_>, out: &mut [f64]) {
         out.copy_from_slice(&state.coupling_force[..4]);
     }
 }

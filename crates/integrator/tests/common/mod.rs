@@ -4,8 +4,8 @@
 pub mod slab_track;
 
 use railsweep_integrator::{
-    run, Gap, HistoryRecorder, Newmark, NewtonOptions, Probe, Recorder, RunReport, State, Stepper, SymBand,
-    System, Zhai, ZhaiOptions, MAX_GAP_DOFS,
+    run, Gap, HistoryRecorder, Newmark, NewtonOptions, Probe, Recorder, RunReport, State, StateView, Stepper,
+    SymBand, System, Zhai, ZhaiOptions, MAX_GAP_DOFS,
 };
 
 /// How a coupling force depends on its gap.
@@ -478,11 +478,11 @@ impl Probe for Everything {
     fn n_channels(&self) -> usize {
         3 * self.n + 2 * self.m
     }
-    fn eval(&self, s: &State, out: &mut [f64]) {
+    fn eval(&self, s: &StateView<'_>, out: &mut [f64]) {
         let n = self.n;
-        out[..n].copy_from_slice(&s.x);
-        out[n..2 * n].copy_from_slice(&s.v);
-        out[2 * n..3 * n].copy_from_slice(&s.a);
+        s.x.copy_to(&mut out[..n]);
+        s.v.copy_to(&mut out[n..2 * n]);
+        s.a.copy_to(&mut out[2 * n..3 * n]);
         out[3 * n..3 * n + self.m].copy_from_slice(&s.coupling_force);
         out[3 * n + self.m..].copy_from_slice(&s.gap);
     }

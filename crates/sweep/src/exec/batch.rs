@@ -28,7 +28,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
-use railsweep_integrator::{Advance, BatchNewmark, BatchRunner, FinishedLane, Recorder, State};
+use railsweep_integrator::{Advance, BatchNewmark, BatchRunner, FinishedLane, Recorder, StateView};
 use railsweep_model::coupled::{CoupledSystem, RunTimes};
 use serde_json::Value;
 
@@ -169,7 +169,7 @@ struct Lane {
 }
 
 impl Recorder for Lane {
-    fn record(&mut self, step: usize, state: &State) {
+    fn record(&mut self, step: usize, state: &StateView<'_>) {
         self.recorders.record(step, state);
     }
 }

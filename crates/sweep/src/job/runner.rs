@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use railsweep_integrator::{
     run, set_flush_subnormals, HistoryRecorder, Newmark, NewtonOptions, PeakRecorder, Recorder, RunReport,
-    State, Stepper, StopReason, System as _, Zhai, ZhaiOptions,
+    State, StateView, Stepper, StopReason, System as _, Zhai, ZhaiOptions,
 };
 use railsweep_model::coupled::{CoupledSystem, RunTimes};
 use railsweep_model::equilibrium::static_equilibrium;
@@ -292,7 +292,7 @@ impl JobRecorders {
 }
 
 impl Recorder for JobRecorders {
-    fn record(&mut self, step: usize, state: &State) {
+    fn record(&mut self, step: usize, state: &StateView<'_>) {
         self.peaks.record(step, state);
         self.history.record(step, state);
         self.accelerations.record(step, state);
