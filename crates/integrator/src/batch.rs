@@ -179,6 +179,9 @@ pub enum BatchError {
     /// Every lane is taken.
     #[error("all {capacity} lanes of the batch are taken")]
     Full { capacity: usize },
+    /// [`System::external_force_dofs`] is not a range within the system's DOFs.
+    #[error("the external force DOFs {start}..{end} are not a range within the system's {n_dof} DOFs")]
+    ForceDofs { start: usize, end: usize, n_dof: usize },
     /// The system shifts its DOFs between steps ([`System::shifts_dofs`], e.g. a moving mesh),
     /// which the lock-stepped lanes do not do: it runs alone.
     #[error("the system shifts its DOFs between steps (System::shifts_dofs): it runs alone")]
@@ -207,6 +210,8 @@ struct LaneScratch {
     t: f64,
     coupling_force: Vec<f64>,
     gap: Vec<f64>,
+    /// The lane's [`System::external_force_dofs`].
+    force_dofs: std::ops::Range<usize>,
 }
 
 /// Newmark (β = ¼, γ = ½) for up to `capacity` lanes sharing M, C, K, `dt`, the Newton options
@@ -252,8 +257,9 @@ pub struct BatchNewmark {
     lanes: Vec<LaneScratch>,
     /// Per lane: the external force at `t + dt`.
     forces: Vec<Vec<f64>>,
-    /// Per lane: whether `forces[l]` holds +0.0 everywhere (the fused pass leaves it so as it
-    /// reads it), so that the next step's force needs no fill before the system adds into it.
+    /// Per lane: whether `forces[l]` holds +0.0 everywhere (a step leaves it so: it reads and
+    /// clears the lane's `force_dofs`), so that the next step's force needs no fill before the
+    /// system adds into it.
     force_clean: Vec<bool>,
     /// The force of a lane without a system: zeros.
     zero_force: Vec<f64>,
@@ -367,6 +373,7 @@ impl BatchNewmark {
             t: 0.0,
             coupling_force: vec![0.0; m],
             gap: vec![0.0; m],
+            force_dofs: 0..0,
         };
         Ok(BatchNewmark {
             key: BatchKey::new(template, dt, &newton),
@@ -478,6 +485,14 @@ impl BatchNewmark {
         );
         self.check(sys)?;
         state.assert_fits(sys);
+        let force_dofs = sys.external_force_dofs();
+        if force_dofs.start > force_dofs.end || force_dofs.end > self.n {
+            return Err(BatchError::ForceDofs {
+                start: force_dofs.start,
+                end: force_dofs.end,
+                n_dof: self.n,
+            });
+        }
         let mut dofs = sys.coupling_dofs();
         dofs.sort_unstable();
         dofs.dedup();
@@ -509,6 +524,7 @@ impl BatchNewmark {
         scratch.t = state.t;
         scratch.coupling_force.clone_from(&state.coupling_force);
         scratch.gap.clone_from(&state.gap);
+        scratch.force_dofs = force_dofs;
         self.force_clean[lane] = false;
         self.finite[lane] = false;
         Ok(())
@@ -689,10 +705,18 @@ impl BatchNewmark {
         let len = n * stride;
         let xs = &mut self.xs[..len];
         let zero_force = Cell::from_mut(&mut self.zero_force[..]).as_slice_of_cells();
-        let mut forces: [&[Cell<f64>]; MAX_LANES_PADDED] = [zero_force; MAX_LANES_PADDED];
+        let mut forces: [LaneForce; MAX_LANES_PADDED] = std::array::from_fn(|_| LaneForce {
+            f: zero_force,
+            dofs: 0..0,
+        });
         for (l, f) in self.forces.iter_mut().enumerate().take(lanes) {
             if systems[l].is_some() {
-                forces[l] = Cell::from_mut(&mut f[..]).as_slice_of_cells();
+                forces[l] = LaneForce {
+                    f: Cell::from_mut(&mut f[..]).as_slice_of_cells(),
+                    dofs: self.lanes[l].force_dofs.clone(),
+                };
+                // The step reads and clears the lane's force DOFs.
+                self.force_clean[l] = true;
             }
         }
         let src = Sources::new(
@@ -731,10 +755,6 @@ impl BatchNewmark {
                 }
             }
             self.terms.sort_unstable_by_key(|t| (t.dof, t.seq));
-            for (clean, sys) in self.force_clean.iter_mut().zip(systems) {
-                // The fused pass reads (and zeroes) every lane's whole force.
-                *clean |= sys.is_some();
-            }
             #[cfg(target_arch = "x86_64")]
             {
                 let ops = avx_tiles::Operands {
@@ -755,9 +775,6 @@ impl BatchNewmark {
         } else {
             let (p, q) = (&mut self.p[..len], &mut self.q[..len]);
             gather(&coef, &src, p, q, xs, stride);
-            for (clean, sys) in self.force_clean.iter_mut().zip(systems) {
-                *clean &= sys.is_none();
-            }
             BlockTri::fused_mul_vec_add_batch_with(
                 1.0,
                 &self.mass,
@@ -841,24 +858,42 @@ impl BatchNewmark {
 /// Room for the padding lanes of [`MAX_LANES`] lanes.
 const MAX_LANES_PADDED: usize = MAX_LANES.div_ceil(4) * 4;
 
+/// One lane's external force: the vector (cells: a step clears the entries it reads, see
+/// `BatchNewmark::force_clean`) and the DOFs the system adds into.
+#[derive(Clone)]
+struct LaneForce<'a> {
+    f: &'a [Cell<f64>],
+    dofs: std::ops::Range<usize>,
+}
+
+impl LaneForce<'_> {
+    /// Rows `from..to` of the force into column `lane` of the interleaved `xs` (whose rows there
+    /// hold zeros), clearing what it reads: the entries outside `dofs` are +0.0.
+    #[inline]
+    fn take_rows(&self, from: usize, to: usize, xs: &mut [f64], stride: usize, lane: usize) {
+        for i in from.max(self.dofs.start)..to.min(self.dofs.end) {
+            xs[i * stride + lane] = self.f[i].replace(0.0);
+        }
+    }
+}
+
 /// The inputs of a step's right-hand side: the lanes' x, v, a (interleaved) and each lane's
-/// external force (cells: the fused pass zeroes it as it reads it, see
-/// `BatchNewmark::force_clean`), checked to fit `n` DOFs of `f.len()` lanes.
+/// external force, checked to fit `n` DOFs of `f.len()` lanes.
 struct Sources<'a, 'b> {
     x: &'a [f64],
     v: &'a [f64],
     a: &'a [f64],
-    f: &'a [&'b [Cell<f64>]],
+    f: &'a [LaneForce<'b>],
     n: usize,
 }
 
 impl<'a, 'b> Sources<'a, 'b> {
     /// # Panics
     /// When a vector is too short for `n` DOFs of `f.len()` lanes.
-    fn new(x: &'a [f64], v: &'a [f64], a: &'a [f64], f: &'a [&'b [Cell<f64>]], n: usize) -> Self {
+    fn new(x: &'a [f64], v: &'a [f64], a: &'a [f64], f: &'a [LaneForce<'b>], n: usize) -> Self {
         let len = n * f.len();
         assert!(x.len() >= len && v.len() >= len && a.len() >= len);
-        assert!(f.iter().all(|f| f.len() >= n));
+        assert!(f.iter().all(|f| f.f.len() >= n && f.dofs.end <= n));
         Sources { x, v, a, f, n }
     }
 }
@@ -885,22 +920,9 @@ fn gather(c: &Coefficients, src: &Sources, p: &mut [f64], q: &mut [f64], xs: &mu
         *p = c.x * x + c.v * v + a;
         *q = c.q * x + v;
     }
-    if stride == 1 {
-        for (xs, f) in xs[..n].iter_mut().zip(src.f[0]) {
-            *xs = f.get();
-        }
-        return;
-    }
-    // DOF tiles, so that the interleaved rows being written stay in the L1 cache while every lane
-    // fills its column of them.
-    const TILE: usize = 64;
-    for i0 in (0..n).step_by(TILE) {
-        let i1 = (i0 + TILE).min(n);
-        for (l, f) in src.f.iter().enumerate() {
-            for i in i0..i1 {
-                xs[i * stride + l] = f[i].get();
-            }
-        }
+    xs[..len].fill(0.0);
+    for (l, f) in src.f.iter().enumerate() {
+        f.take_rows(0, n, xs, stride, l);
     }
 }
 
@@ -1041,19 +1063,15 @@ fn update_lane(
     }
 }
 
-/// The AVX part of the fused right-hand side pass: the gather of p and q from the interleaved
-/// state (one IEEE operation per intrinsic, in the portable code's order) and of the lanes'
-/// forces into the interleaved rows (4 × 4 register transposes: storing a lane's four values and
-/// loading a row's four would stall on store forwarding).
-///
-/// The loops address memory through raw pointers: the bounds are checked once, before the loops,
-/// so that the tile loads and stores carry no per-access checks.
+/// The AVX passes: the fused right-hand side pass (the gather of p and q from the interleaved
+/// state and of the lanes' force DOFs, the block products, the coupling terms and the forward
+/// sweep) and the update of the interleaved state (one IEEE operation per intrinsic, in the
+/// portable code's order).
 #[cfg(target_arch = "x86_64")]
 mod avx_tiles {
     use core::arch::x86_64::{
-        __m256d, _mm256_add_pd, _mm256_cmp_pd, _mm256_loadu_pd, _mm256_movemask_pd, _mm256_mul_pd,
-        _mm256_or_pd, _mm256_permute2f128_pd, _mm256_set1_pd, _mm256_setzero_pd, _mm256_storeu_pd,
-        _mm256_sub_pd, _mm256_unpackhi_pd, _mm256_unpacklo_pd, _CMP_NEQ_UQ,
+        _mm256_add_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_setzero_pd, _mm256_storeu_pd,
+        _mm256_sub_pd,
     };
 
     use super::{Coefficients, Interleaved, RowWindow, Sources, Term, GATHER_ROWS, WINDOW_ROWS};
@@ -1061,24 +1079,8 @@ mod avx_tiles {
     use crate::blocktri::lanes_avx::strip_fused;
     use crate::blocktri::{by_block_size_lanes, BlockTri};
 
-    /// The transpose of the 4 × 4 matrix whose rows are `r`.
-    #[inline]
-    #[target_feature(enable = "avx")]
-    fn transpose(r: [__m256d; 4]) -> [__m256d; 4] {
-        let t0 = _mm256_unpacklo_pd(r[0], r[1]); // r0[0] r1[0] r0[2] r1[2]
-        let t1 = _mm256_unpackhi_pd(r[0], r[1]); // r0[1] r1[1] r0[3] r1[3]
-        let t2 = _mm256_unpacklo_pd(r[2], r[3]);
-        let t3 = _mm256_unpackhi_pd(r[2], r[3]);
-        [
-            _mm256_permute2f128_pd::<0x20>(t0, t2),
-            _mm256_permute2f128_pd::<0x20>(t1, t3),
-            _mm256_permute2f128_pd::<0x31>(t0, t2),
-            _mm256_permute2f128_pd::<0x31>(t1, t3),
-        ]
-    }
-
-    /// Rows `from .. to` (`from` a multiple of 4; `to` one too, or `n`) of p and q into `p` and
-    /// `q`, whose first row is row `base`, and of f into `xs` (all rows).
+    /// Rows `from .. to` of p and q into `p` and `q`, whose first row is row `base`, and of f
+    /// into `xs` (all rows).
     #[target_feature(enable = "avx")]
     #[allow(clippy::too_many_arguments)]
     fn gather_rows(
@@ -1094,7 +1096,7 @@ mod avx_tiles {
     ) {
         let n = src.n;
         assert!(src.f.len() == stride);
-        assert!(from.is_multiple_of(4) && base <= from && from <= to && to <= n);
+        assert!(base <= from && from <= to && to <= n);
         assert!(p.len() >= (to - base) * stride && q.len() >= (to - base) * stride && xs.len() >= n * stride);
         // p and q: the portable gather's loop, entry by entry (vectorised by the compiler).
         let (lo, hi) = (from * stride, to * stride);
@@ -1109,43 +1111,9 @@ mod avx_tiles {
             *p = c.x * x + c.v * v + a;
             *q = c.q * x + v;
         }
-        let n4 = n - n % 4;
-        let tiles_to = to.min(n4);
-        let fp = xs.as_mut_ptr();
-        for g in (0..stride).step_by(4) {
-            let s: &[&[core::cell::Cell<f64>]; 4] = src.f[g..g + 4].try_into().expect("four lanes");
-            // Cell<f64> has the layout of f64, and the cells may be written through a shared
-            // reference: the pointers read the forces and zero them.
-            let f = [0, 1, 2, 3].map(|l| s[l].as_ptr() as *mut f64);
-            for i in (from..tiles_to).step_by(4) {
-                let mut fv = [_mm256_setzero_pd(); 4];
-                for l in 0..4 {
-                    // SAFETY: i + 4 ≤ n4 ≤ n, and every force holds at least n values (checked
-                    // when `src` was made).
-                    let fl = unsafe { _mm256_loadu_pd(f[l].add(i)) };
-                    fv[l] = fl;
-                    // Leave the force +0.0 where it was not (a nonzero or NaN value, or a set
-                    // sign bit): the next step's force then starts from zeros without a fill.
-                    let dirty = _mm256_or_pd(_mm256_cmp_pd::<_CMP_NEQ_UQ>(fl, _mm256_setzero_pd()), fl);
-                    if _mm256_movemask_pd(dirty) != 0 {
-                        // SAFETY: as for the load; the cells are the lane's own force.
-                        unsafe { _mm256_storeu_pd(f[l].add(i), _mm256_setzero_pd()) };
-                    }
-                }
-                let ft = transpose(fv);
-                for (r, row) in ft.iter().enumerate() {
-                    // SAFETY: (i + r) · stride + g + 4 ≤ n · stride, within xs (asserted).
-                    unsafe { _mm256_storeu_pd(fp.add((i + r) * stride + g), *row) };
-                }
-            }
-            for i in tiles_to.max(from)..to {
-                for (l, f) in s.iter().enumerate() {
-                    xs[i * stride + g + l] = f[i].get();
-                    if f[i].get().to_bits() != 0 {
-                        f[i].set(0.0);
-                    }
-                }
-            }
+        xs[lo..hi].fill(0.0);
+        for (l, f) in src.f.iter().enumerate() {
+            f.take_rows(from, to, xs, stride, l);
         }
     }
 

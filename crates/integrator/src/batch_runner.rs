@@ -455,6 +455,9 @@ macro_rules! forward_system {
             fn add_external_force(&self, t: f64, f: &mut [f64]) {
                 (**self).add_external_force(t, f)
             }
+            fn external_force_dofs(&self) -> std::ops::Range<usize> {
+                (**self).external_force_dofs()
+            }
             fn n_couplings(&self) -> usize {
                 (**self).n_couplings()
             }

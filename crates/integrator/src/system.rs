@@ -95,6 +95,14 @@ pub trait System {
     /// Adds the known external force `f(t)` into `f`.
     fn add_external_force(&self, t: f64, f: &mut [f64]);
 
+    /// The DOFs into which [`System::add_external_force`] adds, at any time of the run: a range
+    /// within `0..n_dof()`. A [`crate::BatchNewmark`] lane reads (and clears) only these entries
+    /// of its force vector, so a narrow range spares it a pass over the whole vector each step;
+    /// a force added outside the range would be lost. The default, every DOF, is always right.
+    fn external_force_dofs(&self) -> std::ops::Range<usize> {
+        0..self.n_dof()
+    }
+
     /// Number of local couplings (constant through a run).
     fn n_couplings(&self) -> usize;
 

@@ -10,7 +10,7 @@ use common::slab_track::{p0, Contact, SlabTrack, TrackSpec, WHEELS};
 use railsweep_integrator::{
     lane_stride, run, run_batch, set_flush_subnormals, Advance, BatchError, BatchKey, BatchNewmark,
     BatchRunner, BlockCholesky, BlockTri, FinishedLane, HistoryRecorder, Newmark, NewtonOptions, NewtonStats,
-    PeakRecorder, Probe, Recorder, RunReport, State, StateView, Stepper, StopReason, SymBand,
+    PeakRecorder, Probe, Recorder, RunReport, State, StateView, Stepper, StopReason, SymBand, System,
 };
 
 const DT: f64 = 1e-4;
@@ -201,6 +201,10 @@ fn job(base: &SlabTrack, i: usize) -> Job {
             2e4 * (1.0 + i as f64),
             300.0 + 40.0 * i as f64,
         ));
+    }
+    if i % 4 == 1 {
+        // The default range (every DOF) for some; the others declare the narrowest.
+        sys.force_dofs = Some(0..sys.n_dof());
     }
     let n_steps = (5.0 / sys.speed / DT).round() as usize;
     sys.t_end = (n_steps + 1) as f64 * DT;
@@ -558,6 +562,20 @@ fn incompatible_systems_are_refused_with_the_part_that_differs() {
         let start = sys.start();
         let e = r.fill(sys, start, 10, recorders(&base, 10)).unwrap_err();
         assert_eq!(e.error, BatchError::Incompatible { what }, "{}", e.error);
+    }
+    // External force DOFs beyond the system's, or a reversed range.
+    let n = base.n_dof();
+    for (start, end) in [(0, n + 1), (5, 3)] {
+        let mut s = base.clone();
+        s.force_dofs = Some(start..end);
+        let x0 = s.start();
+        let e = r.fill(s, x0, 10, recorders(&base, 10)).unwrap_err();
+        assert_eq!(e.error, BatchError::ForceDofs { start, end, n_dof: n });
+        assert!(
+            e.error.to_string().contains(&format!("{start}..{end}")),
+            "{}",
+            e.error
+        );
     }
     // dt and the options are part of the key.
     assert_eq!(

@@ -550,6 +550,12 @@ impl System for CoupledSystem {
         }
     }
 
+    /// Gravity acts on the vehicle DOFs only (docs/model.md §1: the track is modelled without its
+    /// self-weight).
+    fn external_force_dofs(&self) -> std::ops::Range<usize> {
+        0..self.gravity.len().min(self.n_dof())
+    }
+
     fn n_couplings(&self) -> usize {
         self.wheel_start_m.len()
     }

@@ -71,6 +71,9 @@ pub struct SlabTrack {
     pub extra_force: Option<(usize, f64, f64)>,
     /// From this time on, the force on the DOF is NaN.
     pub nan_after: Option<(f64, usize)>,
+    /// The range `external_force_dofs` declares, when set; otherwise the narrowest range that
+    /// holds the gravity, the extra force and the NaN.
+    pub force_dofs: Option<std::ops::Range<usize>>,
 }
 
 /// The static wheel load (N).
@@ -273,6 +276,7 @@ impl SlabTrack {
             contact: Contact::Hertz,
             extra_force: None,
             nan_after: None,
+            force_dofs: None,
         }
     }
 
@@ -326,6 +330,14 @@ impl System for SlabTrack {
                 f[dof] = f64::NAN;
             }
         }
+    }
+    fn external_force_dofs(&self) -> std::ops::Range<usize> {
+        if let Some(r) = &self.force_dofs {
+            return r.clone();
+        }
+        let extra = self.extra_force.map_or(0, |(dof, _, _)| dof + 1);
+        let nan = self.nan_after.map_or(0, |(_, dof)| dof + 1);
+        0..N_VEHICLE.max(extra).max(nan)
     }
     fn n_couplings(&self) -> usize {
         4
