@@ -11,30 +11,41 @@
 //! reordering any sum.
 //!
 //! # Layout and bit-identity
-//! The batched vectors (the right-hand side and the solution, and the vectors `p`, `q` it is
-//! built from) are interleaved: entry `(dof i, lane l)` sits at `i · stride + l`, `stride` being
-//! the number of lanes rounded up to 1, 2 or a multiple of 4 (the padding lanes hold zeros). The
+//! The lanes' states (x, v, a) and the batched vectors (the right-hand side and the solution, and
+//! the vectors `p`, `q` it is built from) are interleaved: entry `(dof i, lane l)` sits at
+//! `i · stride + l`, `stride` being the number of lanes rounded up to 1, 2 or a multiple of 4
+//! (the padding lanes and the lanes without a job hold zeros). The
 //! kernels ([`BlockTri::fused_mul_vec_add_batch`], [`BlockCholesky::solve_in_place_batch`]) run
 //! their innermost loop across lanes, with each lane the single-vector kernel's operations in the
 //! single-vector kernel's order; no FMA and no reassociation anywhere, so the AVX and portable
 //! copies agree too. Everything that is not shared (the external force, the gaps, the compliance
 //! matrix, Newton on the coupling forces, the correction from the cached columns and the update
 //! of x, v, a) runs per lane through the very code of [`crate::Newmark`] (`CouplingSolve`) or a
-//! transcription of it with the same operations. Each lane's [`State`] stays a plain value: the
-//! step reads it into the interleaved vectors and writes the result back, so recorders, checks
-//! and restarts see the same states as in a single run.
+//! transcription of it with the same operations.
+//!
+//! # The lanes' states
+//! A lane's x, v and a live in the batch's interleaved vectors from [`BatchNewmark::start_lane`]
+//! on (its t, coupling forces and gaps beside them), so a step neither gathers nor scatters whole
+//! states. Recorders see a lane through a [`StateView`] whose x, v and a are strided views of the
+//! interleaved vectors ([`BatchNewmark::lane_view`]): the same view type a single run shows of its
+//! [`State`], so every recorder and probe has one code path. A finished lane's [`State`] is
+//! copied out once ([`BatchNewmark::read_lane`]). The layout's stride follows the number of lanes
+//! stepped: when a batch shrinks (or grows) the states are re-interleaved once.
 //!
 //! # The passes of a step
 //! With AVX and a stride that is a multiple of 4 (the fast path), a step makes three passes over
-//! the track: (1) one pass over the blocks that gathers the lanes' `p`, `q` and `f` just ahead
-//! of the block it is at (4 × 4 register transposes, into a small window that stays in the L1
-//! cache), adds `M p + C q`, adds the lanes' predicted coupling terms `−P*_j b_j` at their DOFs
-//! in the single-job order, and takes the block through the forward sweep of the solve; (2) the
-//! backward sweep; then Newton per lane; (3) the update of every lane's x, v, a, which also
-//! proves them finite (a finite sum), sparing the driver its search. Otherwise (portable
-//! kernels, 1 or 2 lanes) the same operations run as separate passes. The memory traffic per
-//! DOF and lane is then dominated by the lanes' own vectors (x, v, a and f in, x, v, a out, the
-//! solution in and out), while each matrix entry is read once for all lanes.
+//! the track: (1) one pass over the blocks that computes the rows of `p` and `q` just ahead of
+//! the block it is at (entry by entry from the interleaved x, v, a, into a small window that
+//! stays in the L1 cache), starts the block's rows of the right-hand side from the lanes'
+//! external forces (only the DOFs each system declares in [`System::external_force_dofs`] are
+//! read; the others are zeros), adds `M p + C q`, adds the lanes' predicted coupling terms
+//! `−P*_j b_j` at their DOFs in the single-job order, and takes the block through the forward
+//! sweep of the solve; (2) the backward sweep; then Newton and the corrections per lane; (3) the
+//! update of the interleaved x, v, a, four lanes per instruction, which also proves each lane's
+//! new values finite (a finite sum), sparing the driver its search. Otherwise (portable kernels,
+//! 1 or 2 lanes) the same operations run as separate passes. The memory traffic per DOF and lane
+//! is then the lanes' state (x, v, a in twice, out once) and the solution (out, in and out, in),
+//! while each matrix entry is read once for all lanes.
 //!
 //! # Couplings
 //! Newton stays per lane (each lane's gaps, forces and laws are its own); only the cached
