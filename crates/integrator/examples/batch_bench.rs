@@ -62,7 +62,7 @@ impl Probe for Channels {
         5
     }
     fn eval(&self, s: &StateView<'_>, out: &mut [f64]) {
-        out[..4].copy_from_slice(&s.coupling_force);
+        out[..4].copy_from_slice(s.coupling_force);
         out[4] = s.a[slab_track::WHEELS[0]];
     }
 }

@@ -745,8 +745,8 @@ impl BatchNewmark {
             // One pass for the gather, the products, the coupling terms and the forward sweep,
             // then the backward sweep (see `avx_tiles::rhs_forward`).
             self.terms.clear();
-            for l in 0..lanes {
-                if let Some(sys) = systems[l] {
+            for (l, sys) in systems.iter().enumerate() {
+                if let Some(sys) = sys {
                     let LaneScratch {
                         couplings,
                         t,
@@ -796,8 +796,8 @@ impl BatchNewmark {
                 stride,
                 self.avx,
             );
-            for l in 0..lanes {
-                if let Some(sys) = systems[l] {
+            for (l, sys) in systems.iter().enumerate() {
+                if let Some(sys) = sys {
                     let lane = &mut self.lanes[l];
                     lane.couplings
                         .predict(sys, lane.t + dt, &lane.coupling_force, xs, stride, l);
@@ -842,7 +842,7 @@ impl BatchNewmark {
         // zeros stay zeros); otherwise lane by lane.
         let mut all = true;
         for l in 0..stride {
-            let stepped = l < lanes && out[l] == LaneStep::Stepped;
+            let stepped = out.get(l) == Some(&LaneStep::Stepped);
             if stepped {
                 self.lanes[l].t += dt;
             }

@@ -66,8 +66,8 @@ impl Probe for Channels {
         6
     }
     fn eval(&self, s: &StateView<'_>, out: &mut [f64]) {
-        out[..2].copy_from_slice(&s.coupling_force);
-        out[2..4].copy_from_slice(&s.gap);
+        out[..2].copy_from_slice(s.coupling_force);
+        out[2..4].copy_from_slice(s.gap);
         out[4] = s.x[10];
         out[5] = s.x[s.x.len() - 2];
     }

@@ -71,8 +71,8 @@ impl Probe for Channels {
         11
     }
     fn eval(&self, s: &StateView<'_>, out: &mut [f64]) {
-        out[..4].copy_from_slice(&s.coupling_force);
-        out[4..8].copy_from_slice(&s.gap);
+        out[..4].copy_from_slice(s.coupling_force);
+        out[4..8].copy_from_slice(s.gap);
         out[8] = s.a[WHEELS[0]];
         out[9] = s.x[self.rail_w];
         out[10] = s.x[self.rail_w + 2];

@@ -483,8 +483,8 @@ impl Probe for Everything {
         s.x.copy_to(&mut out[..n]);
         s.v.copy_to(&mut out[n..2 * n]);
         s.a.copy_to(&mut out[2 * n..3 * n]);
-        out[3 * n..3 * n + self.m].copy_from_slice(&s.coupling_force);
-        out[3 * n + self.m..].copy_from_slice(&s.gap);
+        out[3 * n..3 * n + self.m].copy_from_slice(s.coupling_force);
+        out[3 * n + self.m..].copy_from_slice(s.gap);
     }
 }
 
