@@ -454,6 +454,62 @@ fn refilled_lanes_and_restarts_equal_their_single_runs() {
 }
 
 #[test]
+fn lanes_keep_their_states_when_the_batch_shrinks_and_grows_again() {
+    // Four lanes: three jobs (stride 4), the shortest ends and the batch steps two lanes (the
+    // states re-interleaved with stride 2), the next ends, then three new jobs fill lanes 1..=3
+    // (stride 4 again) beside the first job, which has kept running throughout.
+    let base = SlabTrack::new(spec());
+    let mut jobs: Vec<Job> = (0..6).map(|i| job(&base, i)).collect();
+    let lengths = [400, 60, 120, 150, 90, 200];
+    for (j, &n) in jobs.iter_mut().zip(&lengths) {
+        j.n_steps = n;
+        j.sys.t_end = (n + 1) as f64 * DT;
+    }
+    let reference: Vec<Outcome> = jobs.iter().map(single).collect();
+    let mut r = runner(&base, 4);
+    let fill = |r: &mut BatchRunner<SlabTrack, Recorders>, j: &Job| {
+        r.fill(
+            j.sys.clone(),
+            j.start.clone(),
+            j.n_steps,
+            recorders(&j.sys, j.n_steps),
+        )
+        .unwrap();
+    };
+    for j in &jobs[..3] {
+        fill(&mut r, j);
+    }
+    let mut done = Vec::new();
+    let mut take = |r: &mut BatchRunner<SlabTrack, Recorders>, done: &mut Vec<(SlabTrack, Outcome)>| {
+        assert_eq!(r.advance(None), Advance::Finished);
+        while let Some(f) = r.take_finished() {
+            done.push(from_lane(f));
+        }
+    };
+    take(&mut r, &mut done);
+    assert_eq!((done.len(), r.running()), (1, 2));
+    take(&mut r, &mut done);
+    assert_eq!((done.len(), r.running()), (2, 1));
+    for j in &jobs[3..] {
+        fill(&mut r, j);
+    }
+    assert_eq!(r.running(), 4);
+    while r.advance(None) == Advance::Finished {
+        while let Some(f) = r.take_finished() {
+            done.push(from_lane(f));
+        }
+    }
+    assert_eq!(done.len(), 6);
+    for (sys, out) in &done {
+        let i = jobs
+            .iter()
+            .position(|j| j.sys.speed == sys.speed && j.sys.rough_phase == sys.rough_phase)
+            .unwrap();
+        assert_same(&format!("shrink and grow, job {i}"), &reference[i], out);
+    }
+}
+
+#[test]
 fn cancellation_stops_every_running_lane_after_a_whole_step() {
     /// Raises the flag when it records step `at`.
     struct Raise<'a>(&'a AtomicBool, usize);
