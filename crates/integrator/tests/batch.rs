@@ -480,7 +480,7 @@ fn lanes_keep_their_states_when_the_batch_shrinks_and_grows_again() {
         fill(&mut r, j);
     }
     let mut done = Vec::new();
-    let mut take = |r: &mut BatchRunner<SlabTrack, Recorders>, done: &mut Vec<(SlabTrack, Outcome)>| {
+    let take = |r: &mut BatchRunner<SlabTrack, Recorders>, done: &mut Vec<(SlabTrack, Outcome)>| {
         assert_eq!(r.advance(None), Advance::Finished);
         while let Some(f) = r.take_finished() {
             done.push(from_lane(f));
