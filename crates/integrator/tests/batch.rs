@@ -10,7 +10,7 @@ use common::slab_track::{p0, Contact, SlabTrack, TrackSpec, WHEELS};
 use railsweep_integrator::{
     lane_stride, run, run_batch, set_flush_subnormals, Advance, BatchError, BatchKey, BatchNewmark,
     BatchRunner, BlockCholesky, BlockTri, FinishedLane, HistoryRecorder, Newmark, NewtonOptions, NewtonStats,
-    PeakRecorder, Probe, Recorder, RunReport, State, Stepper, StopReason, SymBand,
+    PeakRecorder, Probe, Recorder, RunReport, State, StateView, Stepper, StopReason, SymBand, System,
 };
 
 const DT: f64 = 1e-4;
@@ -38,9 +38,12 @@ fn mix(h: u64, w: u64) -> u64 {
 }
 
 /// The bits of everything in a state, hashed.
-fn state_hash(s: &State) -> u64 {
+fn state_hash(s: &StateView<'_>) -> u64 {
     let mut h = mix(0xcbf2_9ce4_8422_2325, s.t.to_bits());
-    for v in [&s.x, &s.v, &s.a, &s.coupling_force, &s.gap] {
+    for v in [s.x, s.v, s.a] {
+        h = v.iter().fold(mix(h, v.len() as u64), |h, z| mix(h, z.to_bits()));
+    }
+    for v in [s.coupling_force, s.gap] {
         h = v.iter().fold(mix(h, v.len() as u64), |h, z| mix(h, z.to_bits()));
     }
     h
@@ -52,7 +55,7 @@ fn state_hash(s: &State) -> u64 {
 struct Trace(Vec<(usize, u64)>);
 
 impl Recorder for Trace {
-    fn record(&mut self, step: usize, state: &State) {
+    fn record(&mut self, step: usize, state: &StateView<'_>) {
         self.0.push((step, state_hash(state)));
     }
 }
@@ -67,9 +70,9 @@ impl Probe for Channels {
     fn n_channels(&self) -> usize {
         11
     }
-    fn eval(&self, s: &State, out: &mut [f64]) {
-        out[..4].copy_from_slice(&s.coupling_force);
-        out[4..8].copy_from_slice(&s.gap);
+    fn eval(&self, s: &StateView<'_>, out: &mut [f64]) {
+        out[..4].copy_from_slice(s.coupling_force);
+        out[4..8].copy_from_slice(s.gap);
         out[8] = s.a[WHEELS[0]];
         out[9] = s.x[self.rail_w];
         out[10] = s.x[self.rail_w + 2];
@@ -198,6 +201,10 @@ fn job(base: &SlabTrack, i: usize) -> Job {
             2e4 * (1.0 + i as f64),
             300.0 + 40.0 * i as f64,
         ));
+    }
+    if i % 4 == 1 {
+        // The default range (every DOF) for some; the others declare the narrowest.
+        sys.force_dofs = Some(0..sys.n_dof());
     }
     let n_steps = (5.0 / sys.speed / DT).round() as usize;
     sys.t_end = (n_steps + 1) as f64 * DT;
@@ -447,11 +454,67 @@ fn refilled_lanes_and_restarts_equal_their_single_runs() {
 }
 
 #[test]
+fn lanes_keep_their_states_when_the_batch_shrinks_and_grows_again() {
+    // Four lanes: three jobs (stride 4), the shortest ends and the batch steps two lanes (the
+    // states re-interleaved with stride 2), the next ends, then three new jobs fill lanes 1..=3
+    // (stride 4 again) beside the first job, which has kept running throughout.
+    let base = SlabTrack::new(spec());
+    let mut jobs: Vec<Job> = (0..6).map(|i| job(&base, i)).collect();
+    let lengths = [400, 60, 120, 150, 90, 200];
+    for (j, &n) in jobs.iter_mut().zip(&lengths) {
+        j.n_steps = n;
+        j.sys.t_end = (n + 1) as f64 * DT;
+    }
+    let reference: Vec<Outcome> = jobs.iter().map(single).collect();
+    let mut r = runner(&base, 4);
+    let fill = |r: &mut BatchRunner<SlabTrack, Recorders>, j: &Job| {
+        r.fill(
+            j.sys.clone(),
+            j.start.clone(),
+            j.n_steps,
+            recorders(&j.sys, j.n_steps),
+        )
+        .unwrap();
+    };
+    for j in &jobs[..3] {
+        fill(&mut r, j);
+    }
+    let mut done = Vec::new();
+    let take = |r: &mut BatchRunner<SlabTrack, Recorders>, done: &mut Vec<(SlabTrack, Outcome)>| {
+        assert_eq!(r.advance(None), Advance::Finished);
+        while let Some(f) = r.take_finished() {
+            done.push(from_lane(f));
+        }
+    };
+    take(&mut r, &mut done);
+    assert_eq!((done.len(), r.running()), (1, 2));
+    take(&mut r, &mut done);
+    assert_eq!((done.len(), r.running()), (2, 1));
+    for j in &jobs[3..] {
+        fill(&mut r, j);
+    }
+    assert_eq!(r.running(), 4);
+    while r.advance(None) == Advance::Finished {
+        while let Some(f) = r.take_finished() {
+            done.push(from_lane(f));
+        }
+    }
+    assert_eq!(done.len(), 6);
+    for (sys, out) in &done {
+        let i = jobs
+            .iter()
+            .position(|j| j.sys.speed == sys.speed && j.sys.rough_phase == sys.rough_phase)
+            .unwrap();
+        assert_same(&format!("shrink and grow, job {i}"), &reference[i], out);
+    }
+}
+
+#[test]
 fn cancellation_stops_every_running_lane_after_a_whole_step() {
     /// Raises the flag when it records step `at`.
     struct Raise<'a>(&'a AtomicBool, usize);
     impl Recorder for Raise<'_> {
-        fn record(&mut self, step: usize, _state: &State) {
+        fn record(&mut self, step: usize, _state: &StateView<'_>) {
             if step == self.1 {
                 self.0.store(true, Ordering::Relaxed);
             }
@@ -509,8 +572,8 @@ fn cancellation_stops_every_running_lane_after_a_whole_step() {
         let reference = single(&j);
         assert_eq!(reference.recorders.0, f.recorders.0, "job {i}: states");
         assert_eq!(
-            state_hash(&reference.state),
-            state_hash(&f.state),
+            state_hash(&reference.state.view()),
+            state_hash(&f.state.view()),
             "job {i}: final state"
         );
     }
@@ -555,6 +618,20 @@ fn incompatible_systems_are_refused_with_the_part_that_differs() {
         let start = sys.start();
         let e = r.fill(sys, start, 10, recorders(&base, 10)).unwrap_err();
         assert_eq!(e.error, BatchError::Incompatible { what }, "{}", e.error);
+    }
+    // External force DOFs beyond the system's, or a reversed range.
+    let n = base.n_dof();
+    for (start, end) in [(0, n + 1), (5, 3)] {
+        let mut s = base.clone();
+        s.force_dofs = Some(start..end);
+        let x0 = s.start();
+        let e = r.fill(s, x0, 10, recorders(&base, 10)).unwrap_err();
+        assert_eq!(e.error, BatchError::ForceDofs { start, end, n_dof: n });
+        assert!(
+            e.error.to_string().contains(&format!("{start}..{end}")),
+            "{}",
+            e.error
+        );
     }
     // dt and the options are part of the key.
     assert_eq!(
