@@ -15,6 +15,7 @@
 //! columns still come from the band factor (computed once, then dropped). Nothing else changes.
 
 use crate::band::SymBand;
+use crate::batch::BatchKey;
 use crate::cholesky::{BandCholesky, SparseColumn};
 use crate::error::{IntegratorError, StepError};
 use crate::state::State;
@@ -74,9 +75,14 @@ pub struct Newmark {
     newton: NewtonOptions,
     ops: Operators,
     keff: Factor,
+    /// The band factor of `K_eff` that the columns are computed with, when `keff` is a block
+    /// factor (with band operators `keff` is that factor): kept for [`Newmark::reuse`].
+    keff_band: Option<BandCholesky>,
     mass: Factor,
     /// `K_eff⁻¹ e_d` for every coupling DOF d.
     columns: ColumnCache,
+    /// The fingerprint of the matrices, `dt` and options that every part above depends on.
+    key: BatchKey,
     // Scratch, all sized in `new`.
     xs: Vec<f64>,
     p: Vec<f64>,
@@ -424,26 +430,88 @@ impl Newmark {
         dofs.dedup();
         let mut columns = ColumnCache::new(n);
         columns.add(&dofs, &keff)?;
-        // The time loop solves with the block factor when there is one; the band one was needed
-        // for the columns only.
-        let keff = match &ops {
-            Operators::Band => Factor::Band(keff),
-            Operators::Block(_) => ops.factor(&keff_band, "the effective matrix K + 2/dt C + 4/dt² M")?,
+        // The time loop solves with the block factor when there is one; the band one is needed
+        // for the columns only (kept for those of another system, Newmark::reuse).
+        let (keff, keff_band) = match &ops {
+            Operators::Band => (Factor::Band(keff), None),
+            Operators::Block(_) => (
+                ops.factor(&keff_band, "the effective matrix K + 2/dt C + 4/dt² M")?,
+                Some(keff),
+            ),
         };
+        let key = BatchKey::new(sys, dt, &newton);
+        Ok(Newmark::with_parts(sys, dt, newton, ops, keff, keff_band, mass, columns, key))
+    }
 
-        Ok(Newmark {
+    /// The stepper from its parts, with fresh scratch and statistics.
+    #[allow(clippy::too_many_arguments)]
+    fn with_parts<S: System + ?Sized>(
+        sys: &S,
+        dt: f64,
+        newton: NewtonOptions,
+        ops: Operators,
+        keff: Factor,
+        keff_band: Option<BandCholesky>,
+        mass: Factor,
+        columns: ColumnCache,
+        key: BatchKey,
+    ) -> Newmark {
+        let n = sys.n_dof();
+        Newmark {
             dt,
             newton,
             ops,
             keff,
+            keff_band,
             mass,
             columns,
+            key,
             xs: vec![0.0; n],
             p: vec![0.0; n],
             q: vec![0.0; n],
             couplings: CouplingSolve::new(sys.n_couplings()),
             stats: NewtonStats::default(),
-        })
+        }
+    }
+
+    /// The stepper of `sys` at `dt` with `newton`, built from `self`, a stepper whose run is
+    /// over. When `sys` has the [`BatchKey`] of the system `self` was built for (the same M, C,
+    /// K, block partition, `dt` and Newton options), its operators, factors and cached columns
+    /// are kept and only the columns of coupling DOFs not cached yet are computed: each of
+    /// those depends on the key alone, so the stepper is bit for bit [`Newmark::new`]`(sys, dt,
+    /// newton)` (scratch and statistics are fresh) at a fraction of the cost. Otherwise it is
+    /// [`Newmark::new`]. Columns of DOFs that `sys` does not couple stay cached, unused.
+    ///
+    /// # Errors
+    /// Those of [`Newmark::new`].
+    pub fn reuse<S: System + ?Sized>(
+        self,
+        sys: &S,
+        dt: f64,
+        newton: NewtonOptions,
+    ) -> Result<Newmark, IntegratorError> {
+        check_parameters(dt, &newton)?;
+        check_orders(sys)?;
+        let key = BatchKey::new(sys, dt, &newton);
+        if key != self.key {
+            return Newmark::new(sys, dt, newton);
+        }
+        let Newmark {
+            ops,
+            keff,
+            keff_band,
+            mass,
+            mut columns,
+            ..
+        } = self;
+        let mut dofs = sys.coupling_dofs();
+        dofs.sort_unstable();
+        dofs.dedup();
+        match (&keff, &keff_band) {
+            (_, Some(band)) | (Factor::Band(band), None) => columns.add(&dofs, band)?,
+            (Factor::Block(_), None) => unreachable!("a block factor keeps its band factor"),
+        }
+        Ok(Newmark::with_parts(sys, dt, newton, ops, keff, keff_band, mass, columns, key))
     }
 
     /// Newton iteration counts since the last initialise.

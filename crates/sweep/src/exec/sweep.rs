@@ -8,14 +8,17 @@
 //! [`crate::output::layout`].
 
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::time::Instant;
+
+use railsweep_integrator::Newmark;
 
 use crate::error::{CmdError, Done};
 use crate::exec::batch::run_batched;
 use crate::exec::pool::{catch_panic, run_pool};
 use crate::exec::progress::Progress;
 use crate::job::outcome::JobOutput;
-use crate::job::runner::{estimated_cost, run_job};
+use crate::job::runner::{estimated_cost, run_job_reusing};
 use crate::job::spec::JobSpec;
 use crate::output::history::write_history;
 use crate::output::layout;
@@ -203,12 +206,17 @@ pub fn run_sweep(args: &SweepRun) -> Result<Done, CmdError> {
     };
     let batch = args.batch.max(1);
     let result = if batch == 1 {
+        // Each worker's last Newmark stepper, whose factors and columns serve its next job when
+        // that has the same matrices (Newmark::reuse checks the BatchKey; bit-identical).
+        let steppers: Vec<Mutex<Option<Newmark>>> = (0..threads).map(|_| Mutex::new(None)).collect();
         run_pool(&pending, threads, |id, worker| {
             sink.start(id, worker)?;
             let t0 = Instant::now();
             let job = plan.job(id)?;
             let spec = plan.runnable(&job.spec);
-            let outcome = catch_panic(|| run_job(&spec).map_err(|f| f.message));
+            let mut slot = steppers[worker as usize].lock().unwrap_or_else(|p| p.into_inner());
+            let outcome = catch_panic(|| run_job_reusing(&spec, &mut slot).map_err(|f| f.message));
+            drop(slot);
             sink.persist(&job, &spec, outcome, t0, worker)
         })
     } else {

@@ -328,9 +328,16 @@ pub fn newton_options(system: &CoupledSystem) -> NewtonOptions {
 /// Runs one job to completion: [`prepare`], [`JobRecorders::new`], the time loop of one job
 /// ([`run_single`]), [`finish`].
 pub fn run_job(spec: &JobSpec) -> Result<JobOutput, JobFailure> {
+    run_job_reusing(spec, &mut None)
+}
+
+/// [`run_job`] with the Newmark stepper built from `stepper`, the one a previous job left
+/// there ([`Newmark::reuse`]: its factors and columns serve a job with the same matrices, bit
+/// for bit); leaves this job's stepper there for the next one.
+pub fn run_job_reusing(spec: &JobSpec, stepper: &mut Option<Newmark>) -> Result<JobOutput, JobFailure> {
     let started = Instant::now();
     let mut prepared = prepare(spec)?;
-    let (outcome, recorders, time_loop_s) = run_single(spec, &mut prepared)?;
+    let (outcome, recorders, time_loop_s) = run_single_reusing(spec, &mut prepared, stepper)?;
     finish(
         spec,
         prepared,
@@ -346,19 +353,34 @@ pub fn run_single(
     spec: &JobSpec,
     prepared: &mut PreparedJob,
 ) -> Result<(LoopOutcome, JobRecorders, f64), JobFailure> {
+    run_single_reusing(spec, prepared, &mut None)
+}
+
+/// [`run_single`] with a Newmark stepper built from the one in `reuse` (see [`run_job_reusing`]),
+/// which it leaves there afterwards.
+pub fn run_single_reusing(
+    spec: &JobSpec,
+    prepared: &mut PreparedJob,
+    reuse: &mut Option<Newmark>,
+) -> Result<(LoopOutcome, JobRecorders, f64), JobFailure> {
     let PreparedJob { system, initial, .. } = prepared;
     let dt = spec.dt_s;
     let mut stable_dt = None;
-    let mut stepper: Box<dyn Stepper<CoupledSystem>> = match spec.method {
-        Method::Newmark => Box::new(
-            Newmark::new(&*system, dt, newton_options(system))
-                .map_err(|e| JobFailure::input(format!("method newmark: {e}")))?,
-        ),
+    // The Newmark stepper goes back to `reuse` after the loop.
+    let (mut newmark, mut zhai) = (None, None);
+    let stepper: &mut dyn Stepper<CoupledSystem> = match spec.method {
+        Method::Newmark => {
+            let built = match reuse.take() {
+                Some(previous) => previous.reuse(&*system, dt, newton_options(system)),
+                None => Newmark::new(&*system, dt, newton_options(system)),
+            };
+            newmark.insert(built.map_err(|e| JobFailure::input(format!("method newmark: {e}")))?)
+        }
         Method::Zhai => {
             let z = Zhai::new(&*system, dt, initial, ZhaiOptions::default())
                 .map_err(|e| JobFailure::input(format!("dt_s = {dt}: {e}")))?;
             stable_dt = z.stability_limit().map(|l| l.dt_max);
-            Box::new(z)
+            zhai.insert(z)
         }
     };
     stepper.initialise(system, initial);
@@ -373,18 +395,22 @@ pub fn run_single(
     let report = flushing_subnormals(|| {
         run(
             &*system,
-            stepper.as_mut(),
+            stepper,
             initial,
             *n_steps,
             &mut [&mut recorders],
             None,
         )
     });
+    let time_loop_s = loop_started.elapsed().as_secs_f64();
+    if newmark.is_some() {
+        *reuse = newmark;
+    }
     let outcome = LoopOutcome {
         report,
         stable_dt_s: stable_dt,
     };
-    Ok((outcome, recorders, loop_started.elapsed().as_secs_f64()))
+    Ok((outcome, recorders, time_loop_s))
 }
 
 /// Runs `f`, a time loop, with subnormal numbers flushed to zero (FTZ and DAZ) on this thread,
