@@ -9,10 +9,12 @@
 //! `[(k − ½) df, (k + ½) df] ∩ [0, 1/(2 dt)]`; energy over `[a, b]` takes each bin's share in
 //! proportion to the part of its interval inside `[a, b]`.
 
+use std::cell::RefCell;
 use std::f64::consts::TAU;
+use std::sync::Arc;
 
 use rustfft::num_complex::Complex64;
-use rustfft::FftPlanner;
+use rustfft::{Fft, FftPlanner};
 
 /// The data window applied before the FFT.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -46,23 +48,70 @@ pub(crate) struct BinPower {
     pub nyquist_hz: f64,
 }
 
-impl BinPower {
-    /// FFT of `w·(x − mean)` (mean removed if `remove_mean`), scaled as in the module docs.
-    pub(crate) fn of(signal: &[f64], dt_s: f64, window: Window, remove_mean: bool) -> BinPower {
+/// Forward FFT plans by length, the last [`PLANS_KEPT`] lengths of this thread: a job's
+/// analysis transforms a few lengths many times (every channel, section, segment), and planning
+/// (Bluestein's for the odd lengths of whole records) costs more than the transform. A plan is
+/// what a new [`FftPlanner`] makes for its length, so the bits do not depend on the cache.
+const PLANS_KEPT: usize = 8;
+
+thread_local! {
+    static PLANS: RefCell<Vec<(usize, Arc<dyn Fft<f64>>)>> = const { RefCell::new(Vec::new()) };
+}
+
+/// The forward FFT of length `n` (from the cache, most recent last).
+fn forward_plan(n: usize) -> Arc<dyn Fft<f64>> {
+    PLANS.with(|plans| {
+        let mut plans = plans.borrow_mut();
+        let plan = match plans.iter().position(|(len, _)| *len == n) {
+            Some(i) => plans.remove(i).1,
+            None => FftPlanner::new().plan_fft_forward(n),
+        };
+        if plans.len() == PLANS_KEPT {
+            plans.remove(0);
+        }
+        plans.push((n, Arc::clone(&plan)));
+        plan
+    })
+}
+
+/// The transform of records of one length and window: the window's samples, their sum of
+/// squares and the FFT plan, made once for every record (segment) of that length.
+pub(crate) struct Transform {
+    window: Vec<f64>,
+    sum_w2: f64,
+    fft: Arc<dyn Fft<f64>>,
+}
+
+impl Transform {
+    pub(crate) fn new(n: usize, window: Window) -> Transform {
+        let window = window.samples(n);
+        let sum_w2: f64 = window.iter().map(|v| v * v).sum();
+        Transform {
+            window,
+            sum_w2,
+            fft: forward_plan(n),
+        }
+    }
+
+    /// [`BinPower::of`] a record of the transform's length.
+    ///
+    /// # Panics
+    /// When `signal` is not of that length.
+    pub(crate) fn power(&self, signal: &[f64], dt_s: f64, remove_mean: bool) -> BinPower {
         let n = signal.len();
+        assert_eq!(n, self.window.len(), "a record of the transform's length");
         let mean = if remove_mean {
             signal.iter().sum::<f64>() / n as f64
         } else {
             0.0
         };
-        let w = window.samples(n);
-        let sum_w2: f64 = w.iter().map(|v| v * v).sum();
+        let (w, sum_w2) = (&self.window, self.sum_w2);
         let mut buf: Vec<Complex64> = signal
             .iter()
-            .zip(&w)
+            .zip(w)
             .map(|(x, wi)| Complex64::new(wi * (x - mean), 0.0))
             .collect();
-        FftPlanner::new().plan_fft_forward(n).process(&mut buf);
+        self.fft.process(&mut buf);
         let half = n / 2;
         let scale = 1.0 / (n as f64 * sum_w2);
         let power = (0..=half)
@@ -77,6 +126,13 @@ impl BinPower {
             power,
             nyquist_hz: 0.5 / dt_s,
         }
+    }
+}
+
+impl BinPower {
+    /// FFT of `w·(x − mean)` (mean removed if `remove_mean`), scaled as in the module docs.
+    pub(crate) fn of(signal: &[f64], dt_s: f64, window: Window, remove_mean: bool) -> BinPower {
+        Transform::new(signal.len(), window).power(signal, dt_s, remove_mean)
     }
 
     /// The frequency interval bin `k` stands for.
@@ -108,5 +164,57 @@ impl BinPower {
     /// `Σ_k P_k`: the window-weighted mean square of the record.
     pub(crate) fn total(&self) -> f64 {
         self.power.iter().sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The transform with a plan of its own from a new planner, as before plans were cached.
+    fn uncached(signal: &[f64], window: Window) -> Vec<u64> {
+        let n = signal.len();
+        let mean = signal.iter().sum::<f64>() / n as f64;
+        let w = window.samples(n);
+        let sum_w2: f64 = w.iter().map(|v| v * v).sum();
+        let mut buf: Vec<Complex64> = signal
+            .iter()
+            .zip(&w)
+            .map(|(x, wi)| Complex64::new(wi * (x - mean), 0.0))
+            .collect();
+        FftPlanner::new().plan_fft_forward(n).process(&mut buf);
+        let scale = 1.0 / (n as f64 * sum_w2);
+        (0..=n / 2)
+            .map(|k| {
+                let c = if k != 0 && !(n.is_multiple_of(2) && k == n / 2) {
+                    2.0
+                } else {
+                    1.0
+                };
+                (c * buf[k].norm_sqr() * scale).to_bits()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn cached_plans_give_the_bits_of_new_ones() {
+        // More lengths than the cache keeps, twice over and interleaved, odd (Bluestein) and
+        // powers of two: every result equals the transform with a new plan, bit for bit.
+        let lengths = [
+            1001, 64, 997, 4096, 1000, 1201, 30, 512, 777, 1001, 4096, 31, 1001,
+        ];
+        for round in 0..2 {
+            for (i, &n) in lengths.iter().enumerate() {
+                let x: Vec<f64> = (0..n)
+                    .map(|k| (0.37 * k as f64 + i as f64).sin() + 1e-3 * (k % 7) as f64 + round as f64)
+                    .collect();
+                for window in [Window::Hann, Window::Rectangular] {
+                    let p = BinPower::of(&x, 1e-3, window, true);
+                    let bits: Vec<u64> = p.power.iter().map(|v| v.to_bits()).collect();
+                    assert_eq!(bits, uncached(&x, window), "n = {n}, {window:?}");
+                }
+            }
+        }
+        PLANS.with(|p| assert_eq!(p.borrow().len(), PLANS_KEPT));
     }
 }

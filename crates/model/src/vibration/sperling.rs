@@ -19,7 +19,7 @@ use serde::Serialize;
 
 use super::input::{check_dt, check_positive, check_signal};
 use super::provenance::Provenance;
-use super::spectrum::{BinPower, Window};
+use super::spectrum::{Transform, Window};
 use crate::error::ModelError;
 
 /// Sperling's horizontal weighting
@@ -131,9 +131,10 @@ pub fn sperling_vertical(
         ));
     }
     let windows = n / nw;
+    let transform = Transform::new(nw, Window::Rectangular);
     let per_window = (0..windows)
         .map(|w| {
-            let bins = BinPower::of(&signal[w * nw..(w + 1) * nw], dt_s, Window::Rectangular, true);
+            let bins = transform.power(&signal[w * nw..(w + 1) * nw], dt_s, true);
             let sum: f64 = bins
                 .power
                 .iter()

@@ -5,7 +5,7 @@
 use serde::Serialize;
 
 use super::input::{check_dt, check_signal};
-use super::spectrum::{BinPower, Window};
+use super::spectrum::{Transform, Window};
 use crate::error::ModelError;
 
 /// Segment length and overlap of [`welch_psd`], in samples.
@@ -91,8 +91,9 @@ pub fn welch_psd(signal: &[f64], dt_s: f64, options: &WelchOptions) -> Result<Ps
     let step = l - options.overlap;
     let segments = 1 + (n - l) / step;
     let mut psd = vec![0.0; l / 2 + 1];
+    let transform = Transform::new(l, Window::Hann);
     for s in 0..segments {
-        let bins = BinPower::of(&signal[s * step..s * step + l], dt_s, Window::Hann, true);
+        let bins = transform.power(&signal[s * step..s * step + l], dt_s, true);
         for (acc, p) in psd.iter_mut().zip(&bins.power) {
             *acc += p / bins.df_hz;
         }
