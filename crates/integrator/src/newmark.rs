@@ -440,7 +440,9 @@ impl Newmark {
             ),
         };
         let key = BatchKey::new(sys, dt, &newton);
-        Ok(Newmark::with_parts(sys, dt, newton, ops, keff, keff_band, mass, columns, key))
+        Ok(Newmark::with_parts(
+            sys, dt, newton, ops, keff, keff_band, mass, columns, key,
+        ))
     }
 
     /// The stepper from its parts, with fresh scratch and statistics.
@@ -511,7 +513,9 @@ impl Newmark {
             (_, Some(band)) | (Factor::Band(band), None) => columns.add(&dofs, band)?,
             (Factor::Block(_), None) => unreachable!("a block factor keeps its band factor"),
         }
-        Ok(Newmark::with_parts(sys, dt, newton, ops, keff, keff_band, mass, columns, key))
+        Ok(Newmark::with_parts(
+            sys, dt, newton, ops, keff, keff_band, mass, columns, key,
+        ))
     }
 
     /// Newton iteration counts since the last initialise.

@@ -57,7 +57,11 @@ fn slab_job(base: &SlabTrack, i: usize, length_m: f64) -> (SlabTrack, usize) {
     sys.rough_wavelength = 0.6 + 0.17 * i as f64;
     sys.rough_phase = 0.9 * i as f64;
     if i % 2 == 1 {
-        sys.extra_force = Some((sys.rail[30].0 + 2, 2e4 * (1.0 + i as f64), 300.0 + 40.0 * i as f64));
+        sys.extra_force = Some((
+            sys.rail[30].0 + 2,
+            2e4 * (1.0 + i as f64),
+            300.0 + 40.0 * i as f64,
+        ));
     }
     let n_steps = (length_m / sys.speed / DT).round() as usize;
     sys.t_end = (n_steps + 1) as f64 * DT;
@@ -97,14 +101,24 @@ fn a_reused_stepper_gives_the_bits_of_a_new_one() {
         };
         assert_eq!(columns(&reused, sys), columns(&fresh, sys), "job {k}: columns");
         assert!(columns(&reused, sys).iter().all(Option::is_some), "job {k}");
-        let (a, b) = (run_slab(sys, &mut reused, *n_steps), run_slab(sys, &mut fresh, *n_steps));
-        assert!(a.1.contains("Completed") && a.0 .0.len() > *n_steps, "job {k}: {}", a.1);
+        let (a, b) = (
+            run_slab(sys, &mut reused, *n_steps),
+            run_slab(sys, &mut fresh, *n_steps),
+        );
+        assert!(
+            a.1.contains("Completed") && a.0 .0.len() > *n_steps,
+            "job {k}: {}",
+            a.1
+        );
         assert_eq!(a, b, "job {k}: states");
         previous = Some(reused);
     }
     // Job 2 needs new columns after jobs 0 and 1, job 3 (other matrices) all of its own, and
     // job 4 new ones again after job 3.
-    assert!(added > 0, "no job needed new columns: the test checks nothing of that path");
+    assert!(
+        added > 0,
+        "no job needed new columns: the test checks nothing of that path"
+    );
 }
 
 /// The layered track on band operators (no block partition), the wheel riding over `nodes`.

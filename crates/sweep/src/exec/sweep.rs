@@ -214,7 +214,9 @@ pub fn run_sweep(args: &SweepRun) -> Result<Done, CmdError> {
             let t0 = Instant::now();
             let job = plan.job(id)?;
             let spec = plan.runnable(&job.spec);
-            let mut slot = steppers[worker as usize].lock().unwrap_or_else(|p| p.into_inner());
+            let mut slot = steppers[worker as usize]
+                .lock()
+                .unwrap_or_else(|p| p.into_inner());
             let outcome = catch_panic(|| run_job_reusing(&spec, &mut slot).map_err(|f| f.message));
             drop(slot);
             sink.persist(&job, &spec, outcome, t0, worker)

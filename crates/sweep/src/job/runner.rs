@@ -392,16 +392,8 @@ pub fn run_single_reusing(
         ..
     } = prepared;
     let loop_started = Instant::now();
-    let report = flushing_subnormals(|| {
-        run(
-            &*system,
-            stepper,
-            initial,
-            *n_steps,
-            &mut [&mut recorders],
-            None,
-        )
-    });
+    let report =
+        flushing_subnormals(|| run(&*system, stepper, initial, *n_steps, &mut [&mut recorders], None));
     let time_loop_s = loop_started.elapsed().as_secs_f64();
     if newmark.is_some() {
         *reuse = newmark;
