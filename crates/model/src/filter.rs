@@ -34,7 +34,9 @@ impl Biquad {
     }
 
     /// Direct form II transposed, in place, starting from rest at the value `x[0]` (steady state
-    /// for a constant input), which keeps the edge transient small.
+    /// for a constant input), which keeps the edge transient small. The definition that
+    /// [`run_cascade`] fuses (the tests hold it to these bits).
+    #[cfg(test)]
     fn run(&self, x: &mut [f64]) {
         let Some(&x0) = x.first() else { return };
         // Steady state for a constant input x0 (DC gain 1): y = x0.
@@ -46,6 +48,59 @@ impl Biquad {
             z1 = self.b1 * input - self.a1 * y + z2;
             z2 = self.b2 * input - self.a2 * y;
             *v = y;
+        }
+    }
+}
+
+/// One biquad's state in direct form II transposed.
+#[derive(Debug, Clone, Copy)]
+struct Stage {
+    f: Biquad,
+    z1: f64,
+    z2: f64,
+}
+
+impl Stage {
+    /// At rest at the value `x0` (as [`Biquad::run`] starts).
+    fn at_rest(f: Biquad, x0: f64) -> Stage {
+        Stage {
+            f,
+            z1: x0 * (1.0 - f.b0),
+            z2: x0 * (f.b2 - f.a2),
+        }
+    }
+
+    #[inline(always)]
+    fn next(&mut self, input: f64) -> f64 {
+        let f = &self.f;
+        let y = f.b0 * input + self.z1;
+        self.z1 = f.b1 * input - f.a1 * y + self.z2;
+        self.z2 = f.b2 * input - f.a2 * y;
+        y
+    }
+}
+
+/// `second.run` after `first.run` over `x`, in one pass, forward or (`backward`) from the last
+/// sample to the first: the same operations on every sample as the two runs one after the
+/// other over `x` (or over `x` reversed), so the same bits, while the two recurrences overlap.
+fn run_cascade(first: Biquad, second: Biquad, x: &mut [f64], backward: bool) {
+    let n = x.len();
+    if n == 0 {
+        return;
+    }
+    let idx = |i: usize| if backward { n - 1 - i } else { i };
+    let mut s1 = Stage::at_rest(first, x[idx(0)]);
+    // The second stage starts at rest at the first stage's first output.
+    let y0 = s1.next(x[idx(0)]);
+    let mut s2 = Stage::at_rest(second, y0);
+    x[idx(0)] = s2.next(y0);
+    if backward {
+        for v in x[..n - 1].iter_mut().rev() {
+            *v = s2.next(s1.next(*v));
+        }
+    } else {
+        for v in x[1..].iter_mut() {
+            *v = s2.next(s1.next(*v));
         }
     }
 }
@@ -70,20 +125,59 @@ pub fn lowpass_zero_phase(signal: &[f64], fs_hz: f64, fc_hz: f64) -> Vec<f64> {
         Biquad::lowpass(fc_hz, fs_hz, 1.0 / (2.0 * (PI / 8.0).cos())),
         Biquad::lowpass(fc_hz, fs_hz, 1.0 / (2.0 * (3.0 * PI / 8.0).cos())),
     ];
-    for s in &sections {
-        s.run(&mut ext);
-    }
-    ext.reverse();
-    for s in &sections {
-        s.run(&mut ext);
-    }
-    ext.reverse();
+    // Both sections forward, then both backward (zero phase).
+    run_cascade(sections[0], sections[1], &mut ext, false);
+    run_cascade(sections[0], sections[1], &mut ext, true);
     ext[pad..pad + n].to_vec()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The filter as two runs of each section, reversing in between: the definition the
+    /// fused passes must reproduce bit for bit.
+    fn sequential(signal: &[f64], fs_hz: f64, fc_hz: f64) -> Vec<f64> {
+        let n = signal.len();
+        let pad = ((3.0 * fs_hz / fc_hz).ceil() as usize).min(n - 1);
+        let (first, last) = (signal[0], signal[n - 1]);
+        let mut ext: Vec<f64> = (1..=pad).rev().map(|k| 2.0 * first - signal[k]).collect();
+        ext.extend_from_slice(signal);
+        ext.extend((1..=pad).map(|k| 2.0 * last - signal[n - 1 - k]));
+        let sections = [
+            Biquad::lowpass(fc_hz, fs_hz, 1.0 / (2.0 * (PI / 8.0).cos())),
+            Biquad::lowpass(fc_hz, fs_hz, 1.0 / (2.0 * (3.0 * PI / 8.0).cos())),
+        ];
+        for s in &sections {
+            s.run(&mut ext);
+        }
+        ext.reverse();
+        for s in &sections {
+            s.run(&mut ext);
+        }
+        ext.reverse();
+        ext[pad..pad + n].to_vec()
+    }
+
+    #[test]
+    fn the_fused_passes_give_the_bits_of_the_sequential_runs() {
+        let bits = |v: &[f64]| v.iter().map(|z| z.to_bits()).collect::<Vec<_>>();
+        for (n, fs, fc) in [
+            (20_000, 10_000.0, 10.0),
+            (5_001, 10_000.0, 500.0),
+            (3, 1000.0, 100.0),
+            (2, 100.0, 10.0),
+        ] {
+            let x: Vec<f64> = (0..n)
+                .map(|i| (0.013 * i as f64).sin() + 0.3 * (1.7 * i as f64).cos() + 1e-3 * (i % 11) as f64)
+                .collect();
+            assert_eq!(
+                bits(&lowpass_zero_phase(&x, fs, fc)),
+                bits(&sequential(&x, fs, fc)),
+                "n = {n}, fc = {fc}"
+            );
+        }
+    }
 
     /// The exact magnitude of the forward–backward filter at frequency f.
     fn gain(f: f64, fc: f64, fs: f64) -> f64 {
