@@ -53,8 +53,18 @@ import sys, pyarrow.parquet as pq
 t = pq.read_table(sys.argv[1]).to_pydict()
 w1, w2 = float(sys.argv[2]), float(sys.argv[3])
 loop = sum(x for x in t["time_loop_s"] if x is not None)
+analysis = sum(x for x in t["analysis_s"] if x is not None)
+cap = 2 * w2
 print(f"--batch {sys.argv[5]}: 1 thread {w1:.1f} s, 2 threads {w2:.1f} s: speed-up {w1 / w2:.2f}x (target >= 1.9); summary.parquet {sys.argv[4]} to --batch 1 on 1 thread")
-print(f"    outside the time loops: {100 * (1 - loop / (2 * w2)):.1f} % of 2-thread capacity (target < 5 %)")
+print(f"    outside the time loops: {100 * (1 - loop / cap):.1f} % of 2-thread capacity (target < 5 %)")
+# Of which: the vibration analysis; with --batch 1 (a job's wall time is its own) the rest of the
+# jobs (build, factorisation, summary, writing) and the pool's idle time (its tail, the run's
+# start and end).
+split = f"analysis {100 * analysis / cap:.1f} %"
+if sys.argv[5] == "1":
+    wall = sum(t["wall_time_s"])
+    split += f", rest of the jobs {100 * (wall - loop - analysis) / cap:.1f} %, pool idle {100 * (1 - wall / cap):.1f} %"
+print(f"    of which {split}")
 PY
 done
 if [ $QUICK = 0 ]; then
