@@ -54,8 +54,11 @@ pub(crate) struct BinPower {
 /// what a new [`FftPlanner`] makes for its length, so the bits do not depend on the cache.
 const PLANS_KEPT: usize = 8;
 
+/// A forward FFT plan and its length.
+type Plan = (usize, Arc<dyn Fft<f64>>);
+
 thread_local! {
-    static PLANS: RefCell<Vec<(usize, Arc<dyn Fft<f64>>)>> = const { RefCell::new(Vec::new()) };
+    static PLANS: RefCell<Vec<Plan>> = const { RefCell::new(Vec::new()) };
 }
 
 /// The forward FFT of length `n` (from the cache, most recent last).
