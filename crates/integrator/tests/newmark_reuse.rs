@@ -6,7 +6,7 @@ mod common;
 
 use common::slab_track::{p0, SlabTrack, TrackSpec};
 use common::{layered_track, simulate, Coupling, Law, Path, TestSystem};
-use railsweep_integrator::{run, Newmark, NewtonOptions, Recorder, State, Stepper, System};
+use railsweep_integrator::{run, Newmark, NewtonOptions, Recorder, StateView, Stepper, System};
 
 const DT: f64 = 1e-4;
 
@@ -23,9 +23,12 @@ fn options() -> NewtonOptions {
 struct Trace(Vec<Vec<u64>>);
 
 impl Recorder for Trace {
-    fn record(&mut self, _step: usize, s: &State) {
+    fn record(&mut self, _step: usize, s: &StateView<'_>) {
         let mut row = vec![s.t.to_bits()];
-        for v in [&s.x, &s.v, &s.a, &s.coupling_force, &s.gap] {
+        for v in [&s.x, &s.v, &s.a] {
+            row.extend(v.iter().map(f64::to_bits));
+        }
+        for v in [s.coupling_force, s.gap] {
             row.extend(v.iter().map(|z| z.to_bits()));
         }
         self.0.push(row);
