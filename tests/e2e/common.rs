@@ -86,6 +86,29 @@ pub fn simulate_job(name: &str, job: &Value) -> Output {
     )
 }
 
+/// Asserts that `railsweep simulate` on `job`, and `railsweep plan` on a two-speed sweep with
+/// it as the base, both exit 2 with every one of `needles` in the error.
+pub fn assert_refused(name: &str, job: Value, needles: &[&str]) {
+    let o = simulate_job(name, &job);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+    for n in needles {
+        assert!(err.contains(n), "simulate {name}: `{n}` not in: {err}");
+    }
+    let dir = TempDir::new(&format!("{name}-plan"));
+    let path = write_sweep(
+        &dir,
+        "s.json",
+        &json!({"base": job, "axes": {"speed_kmh": [250, 300]}}),
+    );
+    let o = railsweep(dir.path(), &["plan", path.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "plan {name}: {err}");
+    for n in needles {
+        assert!(err.contains(n), "plan {name}: `{n}` not in: {err}");
+    }
+}
+
 /// Runs the binary in `cwd`.
 pub fn railsweep(cwd: &Path, args: &[&str]) -> Output {
     Command::new(BIN)

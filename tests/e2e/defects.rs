@@ -4,7 +4,7 @@
 
 use serde_json::{json, Value};
 
-use crate::common::{base_job, railsweep, railsweep_ok, simulate_job as simulate, write_sweep, TempDir};
+use crate::common::{assert_refused, base_job, railsweep_ok, simulate_job as simulate, write_sweep, TempDir};
 
 /// The fast base job (crts2, 70 m) with `defects` on its track.
 fn job_with(defects: Value) -> Value {
@@ -43,24 +43,7 @@ fn a_job_with_defects_runs_and_a_sweep_varies_them_by_index() {
 
 /// Refused by `simulate` (exit 2) and by `plan` (exit 2), stderr naming each needle.
 fn refused(name: &str, defects: Value, needles: &[&str]) {
-    let o = simulate(name, &job_with(defects.clone()));
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert_eq!(o.status.code(), Some(2), "{name}: {err}");
-    for n in needles {
-        assert!(err.contains(n), "simulate {name}: `{n}` not in: {err}");
-    }
-    let dir = TempDir::new(&format!("{name}-plan"));
-    let path = write_sweep(
-        &dir,
-        "s.json",
-        &json!({"base": job_with(defects), "axes": {"speed_kmh": [250, 300]}}),
-    );
-    let o = railsweep(dir.path(), &["plan", path.to_str().unwrap()]);
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert_eq!(o.status.code(), Some(2), "plan {name}: {err}");
-    for n in needles {
-        assert!(err.contains(n), "plan {name}: `{n}` not in: {err}");
-    }
+    assert_refused(name, job_with(defects), needles);
 }
 
 #[test]

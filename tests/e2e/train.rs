@@ -5,7 +5,9 @@
 
 use serde_json::{json, Value};
 
-use crate::common::{railsweep, railsweep_ok, simulate_job as simulate, write_sweep, TempDir};
+use crate::common::{
+    assert_refused as refused, railsweep_ok, simulate_job as simulate, write_sweep, TempDir,
+};
 
 /// A fast train job: smooth CRTS II, n_sub 2, dt 5e-4 s (no irregularity to resolve), two
 /// short cars (21 m, the shortest a CRH380A allows is 20.86 m).
@@ -71,28 +73,6 @@ fn a_sweep_of_one_and_two_cars_has_one_schema_and_plan_reports_the_sizes() {
     let min = col("contact_force_min_kn")[1].unwrap();
     assert_eq!(Some(min), col("car2_contact_force_min_kn")[1]);
     assert_eq!(col("contact_force_min_car")[1], Some(2.0));
-}
-
-/// Refused by `simulate` and by `plan` (exit 2), stderr naming each needle.
-fn refused(name: &str, job: Value, needles: &[&str]) {
-    let o = simulate(name, &job);
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert_eq!(o.status.code(), Some(2), "{name}: {err}");
-    for n in needles {
-        assert!(err.contains(n), "simulate {name}: `{n}` not in: {err}");
-    }
-    let dir = TempDir::new(&format!("{name}-plan"));
-    let path = write_sweep(
-        &dir,
-        "s.json",
-        &json!({"base": job, "axes": {"speed_kmh": [250, 300]}}),
-    );
-    let o = railsweep(dir.path(), &["plan", path.to_str().unwrap()]);
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert_eq!(o.status.code(), Some(2), "plan {name}: {err}");
-    for n in needles {
-        assert!(err.contains(n), "plan {name}: `{n}` not in: {err}");
-    }
 }
 
 #[test]
