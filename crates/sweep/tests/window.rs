@@ -89,7 +89,8 @@ fn the_default_window_gives_the_converged_whole_track_peaks() {
     // Every response column within 0.1 % (measured at most 1.8e-4 on this profile), except the
     // unfiltered rail acceleration peak at mid-span between fasteners, which falls only slowly
     // with the margin ahead and not with a stronger or smoother absorber (measured 2.0e-3 here
-    // with 120 m ahead, 1.1e-3 with 200 m; VALIDATION.md §7).
+    // with 120 m ahead, 1.1e-3 with 200 m): the undamped rail's pinned-pinned ringing between
+    // fasteners (docs/model.md §7, VALIDATION.md §7).
     let reference: std::collections::HashMap<_, _> = responses(&reference).into_iter().collect();
     let mut compared = 0;
     for (name, w) in responses(&win) {
