@@ -212,6 +212,17 @@ fn job(base: &SlabTrack, i: usize) -> Job {
     Job { sys, start, n_steps }
 }
 
+/// Starts `j` in a free lane of `r`, with fresh recorders.
+fn fill(r: &mut BatchRunner<SlabTrack, Recorders>, j: &Job) {
+    r.fill(
+        j.sys.clone(),
+        j.start.clone(),
+        j.n_steps,
+        recorders(&j.sys, j.n_steps),
+    )
+    .unwrap();
+}
+
 fn runner(base: &SlabTrack, capacity: usize) -> BatchRunner<SlabTrack, Recorders> {
     BatchRunner::new(BatchNewmark::new(base, DT, options(), capacity).unwrap())
 }
@@ -417,14 +428,7 @@ fn refilled_lanes_and_restarts_equal_their_single_runs() {
     let mut queue: Vec<usize> = (0..7).rev().collect();
     for _ in 0..3 {
         let i = queue.pop().unwrap();
-        let j = &jobs[i];
-        r.fill(
-            j.sys.clone(),
-            j.start.clone(),
-            j.n_steps,
-            recorders(&j.sys, j.n_steps),
-        )
-        .unwrap();
+        fill(&mut r, &jobs[i]);
     }
     let mut seen = 0;
     while r.advance(None) == Advance::Finished {
@@ -437,14 +441,7 @@ fn refilled_lanes_and_restarts_equal_their_single_runs() {
             assert_same(&format!("hand refill, job {i}"), &reference[i], &out);
             seen += 1;
             if let Some(i) = queue.pop() {
-                let j = &jobs[i];
-                r.fill(
-                    j.sys.clone(),
-                    j.start.clone(),
-                    j.n_steps,
-                    recorders(&j.sys, j.n_steps),
-                )
-                .unwrap();
+                fill(&mut r, &jobs[i]);
                 assert!(r.running() >= 1);
             }
         }
@@ -467,15 +464,6 @@ fn lanes_keep_their_states_when_the_batch_shrinks_and_grows_again() {
     }
     let reference: Vec<Outcome> = jobs.iter().map(single).collect();
     let mut r = runner(&base, 4);
-    let fill = |r: &mut BatchRunner<SlabTrack, Recorders>, j: &Job| {
-        r.fill(
-            j.sys.clone(),
-            j.start.clone(),
-            j.n_steps,
-            recorders(&j.sys, j.n_steps),
-        )
-        .unwrap();
-    };
     for j in &jobs[..3] {
         fill(&mut r, j);
     }
