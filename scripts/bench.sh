@@ -7,7 +7,7 @@
 #  2. The same job in lock-stepped batches of 1, 2, 4, 8 and 16 lanes (`railsweep run --batch K
 #     --jobs 1` on K realisations of it): ns per DOF-step per job, from the jobs' time_loop_s
 #     (a lane's share of its batch's steps), against the single run of section 1.
-#  3. (scripts/bench_sweep.sh) the sweep benchmarks: the 40-job sweep with --batch 1 and with
+#  3. (scripts/bench_sweep.sh) the sweep benchmarks: the 40-job sweep with --batch 1, 4, 8 and
 #     the default batch, each on 1 and 2 threads, share of wall time outside the time loop,
 #     peak memory of a 500-job sweep.
 #

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Sweep benchmarks, measured in one run (called by scripts/bench.sh, or alone):
-#  - a 40-job sweep with --batch 1 (every job alone) and with the default batch, each on 1 and 2
-#    worker threads (target: 2 threads ≥ 1.9× faster), summary.parquet identical across all four;
+#  - a 40-job sweep with --batch 1 (every job alone), 4, 8 and the default (auto: 4 lanes below
+#    64 jobs), each on 1 and 2 worker threads (target: 2 threads ≥ 1.9× faster),
+#    summary.parquet identical across all eight;
 #  - the share of the 2-thread wall time spent outside the jobs' time loops (target < 5 %);
 #  - peak memory (max RSS) of a 500-job sweep with histories against a 50-job one: bounded, not
 #    growing with the job count (rows and histories are streamed to disk as jobs finish).
@@ -43,15 +44,20 @@ timed() { # out_dir jobs sweep [run options] → prints wall seconds and max RSS
 }
 
 echo "== sweep: $((N40 * 2)) standard-size jobs (200 m, dt 1e-4 s), 1 vs 2 threads; load before: $(cut -d' ' -f1-3 /proc/loadavg) =="
-for b in 1 default; do
-  opt=$([ $b = 1 ] && echo "--batch 1" || echo "")
+for b in 1 4 8 default; do
+  opt=$([ $b = default ] && echo "" || echo "--batch $b")
   read -r w1 _ < <(timed "$TMP/s1_$b" 1 "$TMP/speedup.json" $opt)
   read -r w2 _ < <(timed "$TMP/s2_$b" 2 "$TMP/speedup.json" $opt)
   cmp -s "$TMP/s1_1/summary.parquet" "$TMP/s1_$b/summary.parquet" && cmp -s "$TMP/s1_1/summary.parquet" "$TMP/s2_$b/summary.parquet" && same=identical || same=DIFFERENT
-  python3 - "$TMP/s2_$b/timings.parquet" "$w1" "$w2" "$same" "$b" <<'PY'
+  python3 - "$TMP/s2_$b/timings.parquet" "$w1" "$w2" "$same" "$b" "$TMP/s1_$b/run.log" "$TMP/s2_$b/run.log" <<'PY'
 import sys, pyarrow.parquet as pq
 t = pq.read_table(sys.argv[1]).to_pydict()
 w1, w2 = float(sys.argv[2]), float(sys.argv[3])
+def lanes(log):
+    ks = sorted({w[6:] for l in open(log) if l.startswith("batch ") for w in l.split() if w.startswith("lanes=")})
+    return "/".join(ks) or "1"
+if sys.argv[5] == "default":
+    print(f"default lanes: {lanes(sys.argv[6])} on 1 thread, {lanes(sys.argv[7])} on 2")
 loop = sum(x for x in t["time_loop_s"] if x is not None)
 analysis = sum(x for x in t["analysis_s"] if x is not None)
 cap = 2 * w2

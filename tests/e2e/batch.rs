@@ -142,3 +142,85 @@ fn batches_give_the_bytes_of_single_runs_with_failing_and_contact_losing_lanes()
         }
     }
 }
+
+/// The default batch (`--batch auto`) takes 8 lanes for a track configuration of 64 jobs and
+/// never more than its jobs per worker; a bad `--batch` is refused with exit 2, naming what is
+/// allowed.
+#[test]
+fn the_default_batch_widens_for_many_jobs() {
+    let dir = TempDir::new("batch-auto");
+    let sweep = |realisations: u32| {
+        format!(
+            r#"{{"base": {}, "axes": {{"speed_kmh": [250, 300, 350, 400]}}, "realisations": {realisations},
+                "seed": 3, "output": {{"histories": false}}}}"#,
+            base_job()
+        )
+    };
+    let lanes = |name: &str, realisations: u32, jobs: &str, batch: Option<&str>| -> Vec<String> {
+        let file = dir.join(&format!("{name}.json"));
+        std::fs::write(&file, sweep(realisations)).unwrap();
+        let out = dir.join(name);
+        let mut args = vec![
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--jobs",
+            jobs,
+            "-q",
+        ];
+        if let Some(b) = batch {
+            args.extend(["--batch", b]);
+        }
+        railsweep_ok(dir.path(), &args, 0);
+        let log = std::fs::read_to_string(out.join("run.log")).unwrap();
+        log.lines()
+            .filter(|l| l.starts_with("batch "))
+            .flat_map(|l| {
+                l.split(' ')
+                    .filter_map(|w| w.strip_prefix("lanes="))
+                    .map(str::to_string)
+            })
+            .collect()
+    };
+    // 64 jobs of one track configuration: 8 lanes on each worker.
+    let wide = lanes("wide", 16, "2", None);
+    assert!(
+        !wide.is_empty() && wide.iter().all(|l| l == "8"),
+        "64 jobs: {wide:?}"
+    );
+    // 12 jobs: 4 lanes; on two workers still 4 (6 jobs each).
+    let narrow = lanes("narrow", 3, "2", Some("auto"));
+    assert!(
+        !narrow.is_empty() && narrow.iter().all(|l| l == "4"),
+        "12 jobs: {narrow:?}"
+    );
+    // 4 jobs on two workers: 2 lanes each, so that neither waits.
+    let few = lanes("few", 1, "2", None);
+    assert!(!few.is_empty() && few.iter().all(|l| l == "2"), "4 jobs: {few:?}");
+    let wide_alone = lanes("wide-alone", 16, "2", Some("1"));
+    assert!(wide_alone.is_empty(), "--batch 1 runs no batch: {wide_alone:?}");
+    assert_same_outputs(&dir.join("wide"), &dir.join("wide-alone"));
+    let file = dir.join("wide.json");
+    for bad in ["0", "65", "wide"] {
+        let out = dir.join(&format!("bad{bad}"));
+        let o = railsweep_ok(
+            dir.path(),
+            &[
+                "run",
+                file.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--batch",
+                bad,
+                "-q",
+            ],
+            2,
+        );
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("--batch") && err.contains("`auto`"),
+            "--batch {bad}: {err}"
+        );
+    }
+}

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use railsweep_integrator::MAX_LANES;
 
 use crate::error::{CmdError, Done};
-use crate::exec::batch::DEFAULT_BATCH;
+use crate::exec::batch::Lanes;
 use crate::exec::sweep::{run_sweep, SweepRun};
 
 /// Arguments of `railsweep run`.
@@ -35,10 +35,15 @@ pub struct RunArgs {
     pub quiet: bool,
     /// Lanes of a lock-stepped batch: up to K jobs that share a track configuration (any speed,
     /// seed or spectrum) step together, each bit-identical to its run alone; 1 runs every job
-    /// alone.
-    #[arg(long, value_name = "K", default_value_t = DEFAULT_BATCH as u16,
-          value_parser = clap::value_parser!(u16).range(1..=MAX_LANES as i64))]
-    pub batch: u16,
+    /// alone. `auto`: 8 lanes for a track configuration with at least 64 jobs, otherwise 4, and
+    /// never more than its jobs per worker thread.
+    #[arg(long, value_name = "K|auto", default_value = "auto", value_parser = parse_lanes)]
+    pub batch: Lanes,
+}
+
+/// `--batch`: `auto` or 1 ..= MAX_LANES.
+fn parse_lanes(s: &str) -> Result<Lanes, String> {
+    Lanes::parse(s, MAX_LANES)
 }
 
 /// `railsweep run`.
@@ -51,6 +56,6 @@ pub fn run(args: &RunArgs) -> Result<Done, CmdError> {
         shard: args.shard.clone(),
         yes: args.yes,
         quiet: args.quiet,
-        batch: usize::from(args.batch),
+        batch: args.batch,
     })
 }

@@ -43,15 +43,70 @@ use crate::job::runner::{
 use crate::job::spec::{Irregularity, JobSpec, Method};
 use crate::plan::expand::{Plan, PlannedJob};
 
-/// The default lanes of a batch (`railsweep run --batch`), from `scripts/bench_sweep.sh` (the
-/// 40-job sweep, standard-size jobs) on the quiet 2-core AMD EPYC (README "Performance",
-/// 2026-12-17): on two threads 4 lanes took 20.4 s, 8 lanes 19.1 s and `--batch 1` 31.1 s; on one
-/// thread 39.4 s, 34.2 s and 59.1 s. 8 lanes (two AVX registers a row, the products over the
-/// strips' non-zeros) are 7 % faster on two threads but hold twice the jobs in memory and leave
-/// the 2-thread speed-up at 1.80× (4 lanes: 1.93×; the batches' tail and the shared cache), so
-/// the default is 4. Refilling lanes from the group keeps them full (7.97 of 8 lanes a step on
-/// average); filling and running out K jobs before the next K took 5 % more batched steps.
-pub const DEFAULT_BATCH: usize = 4;
+/// The lanes of a sweep's batches: `railsweep run --batch K`, or, by default, chosen for each
+/// group of jobs that share the matrices ([`Lanes::for_group`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Lanes {
+    /// `--batch K`: up to K lanes (1 runs every job alone).
+    Fixed(usize),
+    /// The default: [`WIDE_LANES`] lanes for a group of at least [`WIDE_MIN_JOBS`] jobs,
+    /// otherwise [`NARROW_LANES`]; never more than the group's jobs per worker (rounded up), so
+    /// that no worker waits while another holds several of the group's jobs.
+    Auto,
+}
+
+/// The lanes of the default batch for a group of fewer than [`WIDE_MIN_JOBS`] jobs. From
+/// `scripts/bench_sweep.sh` (the 40-job sweep, standard-size jobs) on the quiet 2-core AMD EPYC
+/// (README "Performance", 2026-12-17): on two threads 4 lanes took 20.4 s, 8 lanes 19.1 s and
+/// `--batch 1` 31.1 s; on one thread 39.4 s, 34.2 s and 59.1 s. 8 lanes (two AVX registers a
+/// row, the products over the strips' non-zeros) are faster, but with 20 jobs a worker their
+/// batches' tail (the last lanes running on while a batch drains, while the other thread may
+/// have finished) leaves the 2-thread speed-up at 1.80×, against 1.93× with 4. Refilling lanes
+/// from the group keeps them full (7.97 of 8 lanes a step on average); filling and running out K
+/// jobs before the next K took 5 % more batched steps.
+pub const NARROW_LANES: usize = 4;
+
+/// The lanes of the default batch for a group of many jobs, where the tail is a small part of
+/// the run: an 80-job sweep of the same jobs at 200–590 km/h took 55.0 / 28.1 s on one / two
+/// threads with 8 lanes (1.96×) against 68.2 / 36.7 s with 4 (1.86×), 23 % less wall time on two
+/// threads (quiet EPYC, README "Performance").
+pub const WIDE_LANES: usize = 8;
+
+/// The jobs of a group from which the default batch takes [`WIDE_LANES`]: between the 40-job
+/// sweep, where 8 lanes lowered the 2-thread speed-up below 1.9×, and the 80-job one, where
+/// they raised it. The same lanes on one thread and on two (up to 32 workers) keep the speed-up
+/// a comparison of like with like.
+pub const WIDE_MIN_JOBS: usize = 64;
+
+impl Lanes {
+    /// The lanes of a batch over a group of `jobs` pending jobs shared by `workers` workers.
+    pub fn for_group(self, jobs: usize, workers: usize) -> usize {
+        match self {
+            Lanes::Fixed(k) => k.max(1),
+            Lanes::Auto => {
+                let lanes = if jobs >= WIDE_MIN_JOBS {
+                    WIDE_LANES
+                } else {
+                    NARROW_LANES
+                };
+                lanes.min(jobs.div_ceil(workers.max(1))).max(1)
+            }
+        }
+    }
+
+    /// Parses `--batch`: `auto` or a number of lanes, 1 ..= `max`.
+    pub fn parse(s: &str, max: usize) -> Result<Lanes, String> {
+        if s == "auto" {
+            return Ok(Lanes::Auto);
+        }
+        match s.parse::<usize>() {
+            Ok(k) if (1..=max).contains(&k) => Ok(Lanes::Fixed(k)),
+            _ => Err(format!(
+                "`{s}`: allowed are `auto` and a number of lanes from 1 to {max}"
+            )),
+        }
+    }
+}
 
 /// The spec fields of a job that can change the matrices of its time step, as canonical JSON;
 /// `None` for a job that is never batched (Zhai). Two jobs with different keys never share a
@@ -127,12 +182,12 @@ fn groups(plan: &Plan, pending: &[u64]) -> Result<Vec<Group>, CmdError> {
     Ok(groups)
 }
 
-/// Runs `pending` (longest first) on `threads` workers in batches of up to `k` lanes.
+/// Runs `pending` (longest first) on `threads` workers in batches of `lanes` lanes.
 pub fn run_batched(
     plan: &Plan,
     pending: &[u64],
     threads: usize,
-    k: usize,
+    lanes: Lanes,
     sink: &Sink,
 ) -> Result<(), CmdError> {
     let groups = groups(plan, pending)?;
@@ -144,7 +199,9 @@ pub fn run_batched(
             plan,
             sink,
             worker,
-            k,
+            lanes,
+            n_workers,
+            k: NARROW_LANES,
             stop: &stop,
         };
         let r = w.run(&groups);
@@ -177,6 +234,9 @@ struct Worker<'a> {
     plan: &'a Plan,
     sink: &'a Sink<'a>,
     worker: u32,
+    lanes: Lanes,
+    n_workers: usize,
+    /// The lanes of the group being run.
     k: usize,
     stop: &'a AtomicBool,
 }
@@ -216,6 +276,7 @@ impl Worker<'_> {
     /// Runs a batch over group `g` until the group is empty and the batch has run out, and
     /// writes the batch's line in the run log.
     fn run_group(&mut self, g: &Group) -> Result<(), CmdError> {
+        self.k = self.lanes.for_group(g.ids.len(), self.n_workers);
         let mut runner = None;
         let mut jobs = 0;
         let r = self.batch_over(g, &mut runner, &mut jobs);
@@ -447,5 +508,35 @@ mod tests {
             json!({"vehicle": "crh380a", "track": "crts2", "speed_kmh": 300, "method": "zhai", "dt_s": 1e-5}),
         );
         assert_eq!(group_key(&zhai), None);
+    }
+
+    #[test]
+    fn the_default_takes_eight_lanes_for_64_jobs_and_leaves_no_worker_idle() {
+        let cases = [
+            (63, 1, 4),
+            (64, 1, 8),
+            (64, 2, 8),
+            (40, 2, 4),
+            (6, 2, 3),
+            (1, 1, 1),
+            (0, 2, 1),
+            (64, 16, 4),
+            (64, 32, 2),
+            (1024, 32, 8),
+        ];
+        for (jobs, workers, lanes) in cases {
+            assert_eq!(
+                Lanes::Auto.for_group(jobs, workers),
+                lanes,
+                "{jobs} jobs, {workers} workers"
+            );
+        }
+        assert_eq!(Lanes::Fixed(3).for_group(1000, 1), 3);
+        assert_eq!(Lanes::parse("auto", 16), Ok(Lanes::Auto));
+        assert_eq!(Lanes::parse("16", 16), Ok(Lanes::Fixed(16)));
+        for bad in ["0", "17", "-1", "eight", ""] {
+            let e = Lanes::parse(bad, 16).unwrap_err();
+            assert!(e.contains("`auto`") && e.contains("1 to 16"), "{bad}: {e}");
+        }
     }
 }

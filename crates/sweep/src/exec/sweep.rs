@@ -14,7 +14,7 @@ use std::time::Instant;
 use railsweep_integrator::Newmark;
 
 use crate::error::{CmdError, Done};
-use crate::exec::batch::run_batched;
+use crate::exec::batch::{run_batched, Lanes};
 use crate::exec::pool::{catch_panic, run_pool};
 use crate::exec::progress::Progress;
 use crate::job::outcome::JobOutput;
@@ -51,8 +51,8 @@ pub struct SweepRun {
     pub yes: bool,
     /// No progress bar and no closing line.
     pub quiet: bool,
-    /// Lanes of a lock-stepped batch ([`crate::exec::batch`]); 1 runs every job alone.
-    pub batch: usize,
+    /// Lanes of a lock-stepped batch ([`crate::exec::batch`]); `Fixed(1)` runs every job alone.
+    pub batch: Lanes,
 }
 
 /// Where a finished job goes: its history and spectra files, then its row, the run log and the
@@ -204,8 +204,7 @@ pub fn run_sweep(args: &SweepRun) -> Result<Done, CmdError> {
         channels: settings.channels.as_deref(),
         precision: settings.precision,
     };
-    let batch = args.batch.max(1);
-    let result = if batch == 1 {
+    let result = if args.batch == Lanes::Fixed(1) {
         // Each worker's last Newmark stepper, whose factors and columns serve its next job when
         // that has the same matrices (Newmark::reuse checks the BatchKey; bit-identical).
         let steppers: Vec<Mutex<Option<Newmark>>> = (0..threads).map(|_| Mutex::new(None)).collect();
@@ -222,7 +221,7 @@ pub fn run_sweep(args: &SweepRun) -> Result<Done, CmdError> {
             sink.persist(&job, &spec, outcome, t0, worker)
         })
     } else {
-        run_batched(&plan, &pending, threads, batch, &sink)
+        run_batched(&plan, &pending, threads, args.batch, &sink)
     };
     progress.finish();
     let finish_invocation = |m: &mut Manifest, status: &str, rows: Option<&[JobRow]>| {
