@@ -74,8 +74,9 @@ pub const WIDE_LANES: usize = 8;
 
 /// The jobs of a group from which the default batch takes [`WIDE_LANES`]: between the 40-job
 /// sweep, where 8 lanes lowered the 2-thread speed-up below 1.9×, and the 80-job one, where
-/// they raised it. The same lanes on one thread and on two (up to 32 workers) keep the speed-up
-/// a comparison of like with like.
+/// they raised it. It counts the group's jobs, not its jobs per worker, so that one thread and
+/// two run the same lanes (for any group of 7 jobs or more) and the 2-thread speed-up compares
+/// like with like.
 pub const WIDE_MIN_JOBS: usize = 64;
 
 impl Lanes {
