@@ -122,18 +122,10 @@ fn batches_give_the_bytes_of_single_runs_with_failing_and_contact_losing_lanes()
 
     // The batches held several lanes at once: more lane steps than batched steps.
     for (name, lanes) in [("default", None), ("three", Some(3)), ("eight", Some(8))] {
-        let log = std::fs::read_to_string(dir.join(name).join("run.log")).unwrap();
-        let batches: Vec<&str> = log.lines().filter(|l| l.starts_with("batch ")).collect();
-        assert!(!batches.is_empty(), "{name}: no batch ran\n{log}");
-        let field = |line: &str, key: &str| -> u64 {
-            line.split(' ')
-                .find_map(|w| w.strip_prefix(&format!("{key}=")))
-                .unwrap()
-                .parse()
-                .unwrap()
-        };
+        let batches = batch_lines(&dir.join(name));
+        assert!(!batches.is_empty(), "{name}: no batch ran");
         let jobs: u64 = batches.iter().map(|l| field(l, "jobs")).sum();
-        assert_eq!(jobs, 16, "{name}: every job ran in a batch\n{log}");
+        assert_eq!(jobs, 16, "{name}: every job ran in a batch\n{batches:?}");
         for l in &batches {
             assert!(field(l, "lane_steps") > field(l, "batch_steps"), "{name}: {l}");
             if let Some(k) = lanes {
@@ -141,6 +133,24 @@ fn batches_give_the_bytes_of_single_runs_with_failing_and_contact_losing_lanes()
             }
         }
     }
+}
+
+/// The `batch` lines of the run log in `out`.
+fn batch_lines(out: &std::path::Path) -> Vec<String> {
+    let log = std::fs::read_to_string(out.join("run.log")).unwrap();
+    log.lines()
+        .filter(|l| l.starts_with("batch "))
+        .map(str::to_string)
+        .collect()
+}
+
+/// The value of `key=` in a run-log line.
+fn field(line: &str, key: &str) -> u64 {
+    line.split(' ')
+        .find_map(|w| w.strip_prefix(&format!("{key}=")))
+        .unwrap_or_else(|| panic!("no {key} in {line}"))
+        .parse()
+        .unwrap()
 }
 
 /// The default batch (`--batch auto`) takes 8 lanes for a track configuration of 64 jobs and
@@ -156,7 +166,7 @@ fn the_default_batch_widens_for_many_jobs() {
             base_job()
         )
     };
-    let lanes = |name: &str, realisations: u32, jobs: &str, batch: Option<&str>| -> Vec<String> {
+    let lanes = |name: &str, realisations: u32, jobs: &str, batch: Option<&str>| -> Vec<u64> {
         let file = dir.join(&format!("{name}.json"));
         std::fs::write(&file, sweep(realisations)).unwrap();
         let out = dir.join(name);
@@ -173,31 +183,23 @@ fn the_default_batch_widens_for_many_jobs() {
             args.extend(["--batch", b]);
         }
         railsweep_ok(dir.path(), &args, 0);
-        let log = std::fs::read_to_string(out.join("run.log")).unwrap();
-        log.lines()
-            .filter(|l| l.starts_with("batch "))
-            .flat_map(|l| {
-                l.split(' ')
-                    .filter_map(|w| w.strip_prefix("lanes="))
-                    .map(str::to_string)
-            })
-            .collect()
+        batch_lines(&out).iter().map(|l| field(l, "lanes")).collect()
     };
     // 64 jobs of one track configuration: 8 lanes on each worker.
     let wide = lanes("wide", 16, "2", None);
     assert!(
-        !wide.is_empty() && wide.iter().all(|l| l == "8"),
+        !wide.is_empty() && wide.iter().all(|&l| l == 8),
         "64 jobs: {wide:?}"
     );
     // 12 jobs: 4 lanes; on two workers still 4 (6 jobs each).
     let narrow = lanes("narrow", 3, "2", Some("auto"));
     assert!(
-        !narrow.is_empty() && narrow.iter().all(|l| l == "4"),
+        !narrow.is_empty() && narrow.iter().all(|&l| l == 4),
         "12 jobs: {narrow:?}"
     );
     // 4 jobs on two workers: 2 lanes each, so that neither waits.
     let few = lanes("few", 1, "2", None);
-    assert!(!few.is_empty() && few.iter().all(|l| l == "2"), "4 jobs: {few:?}");
+    assert!(!few.is_empty() && few.iter().all(|&l| l == 2), "4 jobs: {few:?}");
     let wide_alone = lanes("wide-alone", 16, "2", Some("1"));
     assert!(wide_alone.is_empty(), "--batch 1 runs no batch: {wide_alone:?}");
     assert_same_outputs(&dir.join("wide"), &dir.join("wide-alone"));

@@ -202,7 +202,6 @@ pub fn run_batched(
             worker,
             lanes,
             n_workers,
-            k: NARROW_LANES,
             stop: &stop,
         };
         let r = w.run(&groups);
@@ -237,8 +236,6 @@ struct Worker<'a> {
     worker: u32,
     lanes: Lanes,
     n_workers: usize,
-    /// The lanes of the group being run.
-    k: usize,
     stop: &'a AtomicBool,
 }
 
@@ -277,10 +274,10 @@ impl Worker<'_> {
     /// Runs a batch over group `g` until the group is empty and the batch has run out, and
     /// writes the batch's line in the run log.
     fn run_group(&mut self, g: &Group) -> Result<(), CmdError> {
-        self.k = self.lanes.for_group(g.ids.len(), self.n_workers);
+        let lanes = self.lanes.for_group(g.ids.len(), self.n_workers);
         let mut runner = None;
         let mut jobs = 0;
-        let r = self.batch_over(g, &mut runner, &mut jobs);
+        let r = self.batch_over(g, lanes, &mut runner, &mut jobs);
         if let Some(b) = runner.as_ref().filter(|_| jobs > 0) {
             let stats = b.stats();
             self.sink.batch(
@@ -294,9 +291,11 @@ impl Worker<'_> {
         r
     }
 
+    /// [`Worker::run_group`] with batches of up to `lanes` lanes.
     fn batch_over(
         &mut self,
         g: &Group,
+        lanes: usize,
         runner: &mut Option<BatchRunner<CoupledSystem, Lane>>,
         jobs: &mut usize,
     ) -> Result<(), CmdError> {
@@ -308,7 +307,7 @@ impl Worker<'_> {
         loop {
             while !self.stopped() && runner.as_ref().is_none_or(|r| r.free() > 0) {
                 let Some(id) = g.pull() else { break };
-                if self.join(id, runner, &mut in_flight, clock)? {
+                if self.join(id, lanes, runner, &mut in_flight, clock)? {
                     *jobs += 1;
                 }
             }
@@ -347,12 +346,13 @@ impl Worker<'_> {
         }
     }
 
-    /// Prepares job `id` and starts it in a lane of `runner` (building the batch from it when
-    /// there is none), or runs it alone when it cannot join; a job that fails before its time
+    /// Prepares job `id` and starts it in a lane of `runner` (building a batch of `lanes` lanes
+    /// from it when there is none), or runs it alone when it cannot join; a job that fails before its time
     /// loop is written as failed at once. True when the job joined the batch.
     fn join(
         &mut self,
         id: u64,
+        lanes: usize,
         runner: &mut Option<BatchRunner<CoupledSystem, Lane>>,
         in_flight: &mut Vec<(PlannedJob, JobSpec, Instant)>,
         clock: f64,
@@ -375,7 +375,7 @@ impl Worker<'_> {
                 &prepared.system,
                 spec.dt_s,
                 newton_options(&prepared.system),
-                self.k,
+                lanes,
             );
             match built {
                 Ok(b) => *runner = Some(BatchRunner::new(b)),
