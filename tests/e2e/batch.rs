@@ -38,59 +38,30 @@ fn batches_give_the_bytes_of_single_runs_with_failing_and_contact_losing_lanes()
     let dir = TempDir::new("batch");
     let file = dir.join("sweep.json");
     std::fs::write(&file, sweep()).unwrap();
-    let f = file.to_str().unwrap();
-    let out = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let out = |name: &str| dir.join(name);
     // Exit 1: the hump jobs fail.
-    railsweep_ok(
+    run_sweep(
         dir.path(),
-        &[
-            "run",
-            f,
-            "--out",
-            &out("single"),
-            "--batch",
-            "1",
-            "--jobs",
-            "2",
-            "-q",
-        ],
+        &file,
+        &out("single"),
+        &["--batch", "1", "--jobs", "2"],
         1,
     );
-    railsweep_ok(
+    run_sweep(dir.path(), &file, &out("default"), &["--jobs", "2"], 1);
+    run_sweep(
         dir.path(),
-        &["run", f, "--out", &out("default"), "--jobs", "2", "-q"],
-        1,
-    );
-    railsweep_ok(
-        dir.path(),
-        &[
-            "run",
-            f,
-            "--out",
-            &out("three"),
-            "--batch",
-            "3",
-            "--jobs",
-            "1",
-            "-q",
-        ],
+        &file,
+        &out("three"),
+        &["--batch", "3", "--jobs", "1"],
         1,
     );
     // Eight lanes: two registers of four lanes per row and the products over the strips'
     // non-zeros (with the dense strips where a lane's p or q is not finite).
-    railsweep_ok(
+    run_sweep(
         dir.path(),
-        &[
-            "run",
-            f,
-            "--out",
-            &out("eight"),
-            "--batch",
-            "8",
-            "--jobs",
-            "1",
-            "-q",
-        ],
+        &file,
+        &out("eight"),
+        &["--batch", "8", "--jobs", "1"],
         1,
     );
     assert_eq!(row_ids(&dir.join("single")), (0..16).collect::<Vec<_>>());
@@ -170,19 +141,11 @@ fn the_default_batch_widens_for_many_jobs() {
         let file = dir.join(&format!("{name}.json"));
         std::fs::write(&file, sweep(realisations)).unwrap();
         let out = dir.join(name);
-        let mut args = vec![
-            "run",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--jobs",
-            jobs,
-            "-q",
-        ];
+        let mut extra = vec!["--jobs", jobs];
         if let Some(b) = batch {
-            args.extend(["--batch", b]);
+            extra.extend(["--batch", b]);
         }
-        railsweep_ok(dir.path(), &args, 0);
+        run_sweep(dir.path(), &file, &out, &extra, 0);
         batch_lines(&out).iter().map(|l| field(l, "lanes")).collect()
     };
     // 64 jobs of one track configuration: 8 lanes on each worker.
@@ -206,19 +169,7 @@ fn the_default_batch_widens_for_many_jobs() {
     let file = dir.join("wide.json");
     for bad in ["0", "65", "wide"] {
         let out = dir.join(&format!("bad{bad}"));
-        let o = railsweep_ok(
-            dir.path(),
-            &[
-                "run",
-                file.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-                "--batch",
-                bad,
-                "-q",
-            ],
-            2,
-        );
+        let o = run_sweep(dir.path(), &file, &out, &["--batch", bad], 2);
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(
             err.contains("--batch") && err.contains("`auto`"),

@@ -132,6 +132,19 @@ pub fn railsweep_ok(cwd: &Path, args: &[&str], code: i32) -> Output {
     out
 }
 
+/// `railsweep run SWEEP --out OUT -q` followed by `extra`, in `cwd`, asserting the exit code.
+pub fn run_sweep(cwd: &Path, sweep: &Path, out: &Path, extra: &[&str], code: i32) -> Output {
+    let mut args = vec![
+        "run",
+        sweep.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ];
+    args.extend_from_slice(extra);
+    railsweep_ok(cwd, &args, code)
+}
+
 /// The files of `dir/histories`, sorted.
 pub fn history_files(out: &Path) -> Vec<PathBuf> {
     files_of(out, "histories")

@@ -62,17 +62,7 @@ fn outputs_read_back_with_names_types_and_failed_rows() {
     std::fs::write(&file, sweep).unwrap();
     let out = dir.join("out");
     // Jobs 1 and 3 (a 50 m track) fail in the runner: exit 1, the other jobs are written.
-    railsweep_ok(
-        dir.path(),
-        &[
-            "run",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "-q",
-        ],
-        1,
-    );
+    run_sweep(dir.path(), &file, &out, &[], 1);
     let manifest: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
 

@@ -149,17 +149,7 @@ fn a_20_percent_stiffer_rail_pad_fails_the_baseline() {
     let dir = TempDir::new("regress-perturbed");
     let file = write_sweep(&dir, "quick_stiff_pad.json", &sweep);
     let out = dir.join("out");
-    railsweep_ok(
-        dir.path(),
-        &[
-            "run",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "-q",
-        ],
-        0,
-    );
+    run_sweep(dir.path(), &file, &out, &[], 0);
     let base = committed_baseline();
     let o = regress(&[out.to_str().unwrap(), "--baseline", base.to_str().unwrap()], 1);
     let text = stdout(&o);

@@ -42,17 +42,7 @@ fn shipped_sweeps_plan_and_smoke_runs() {
     }
     let out = dir.join("smoke");
     let smoke = sweeps_dir().join("smoke.json");
-    railsweep_ok(
-        dir.path(),
-        &[
-            "run",
-            smoke.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "-q",
-        ],
-        0,
-    );
+    run_sweep(dir.path(), &smoke, &out, &[], 0);
     assert_eq!(row_ids(&out), vec![0, 1, 2, 3]);
 }
 

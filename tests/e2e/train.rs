@@ -6,7 +6,7 @@
 use serde_json::{json, Value};
 
 use crate::common::{
-    assert_refused as refused, railsweep_ok, simulate_job as simulate, write_sweep, TempDir,
+    assert_refused as refused, railsweep_ok, run_sweep, simulate_job as simulate, write_sweep, TempDir,
 };
 
 /// A fast train job: smooth CRTS II, n_sub 2, dt 5e-4 s (no irregularity to resolve), two
@@ -49,17 +49,7 @@ fn a_sweep_of_one_and_two_cars_has_one_schema_and_plan_reports_the_sizes() {
     assert_eq!(rows[1][5], steps(421.0 * 0.65, 41.0).to_string(), "{text}");
 
     let out = dir.join("out");
-    railsweep_ok(
-        dir.path(),
-        &[
-            "run",
-            path.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ],
-        0,
-    );
+    run_sweep(dir.path(), &path, &out, &[], 0);
     // Both rows in one summary.parquet: read back through the crate's own reader.
     let table = railsweep_sweep::output::read::SweepOutput::open(&out)
         .unwrap()

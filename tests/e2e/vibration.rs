@@ -129,17 +129,7 @@ fn a_sweep_writes_one_spectra_file_per_job() {
         &json!({"base": base_job(), "axes": {"speed_kmh": [250, 300]}, "output": {"histories": false}}),
     );
     let out = dir.join("out");
-    railsweep_ok(
-        dir.path(),
-        &[
-            "run",
-            sweep.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ],
-        0,
-    );
+    run_sweep(dir.path(), &sweep, &out, &[], 0);
     let files = files_of(&out, "spectra");
     assert_eq!(files.len(), 2, "{files:?}");
     let t = Table::read_parquet(&files[1]).unwrap();
