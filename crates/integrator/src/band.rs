@@ -37,6 +37,18 @@ impl SymBand {
         &self.data
     }
 
+    /// Row `i` of the stored lower band: `(i, i − d)` at offset `d` (offsets past `i` hold zeros).
+    pub(crate) fn row(&self, i: usize) -> &[f64] {
+        let w = self.kd + 1;
+        &self.data[i * w..(i + 1) * w]
+    }
+
+    /// Row `i` of the stored lower band, to write.
+    pub(crate) fn row_mut(&mut self, i: usize) -> &mut [f64] {
+        let w = self.kd + 1;
+        &mut self.data[i * w..(i + 1) * w]
+    }
+
     #[inline]
     fn index(&self, i: usize, j: usize) -> Option<usize> {
         let (hi, lo) = if i >= j { (i, j) } else { (j, i) };

@@ -87,6 +87,11 @@ impl Dense {
             }
         }
     }
+    /// True when `stored` holds this block as [`Dense::store`] with 1 writes it, bit for bit.
+    fn equals_bits(&self, stored: &[f64]) -> bool {
+        (0..self.cols)
+            .all(|j| (0..self.rows).all(|i| stored[j * self.rows + i].to_bits() == self.at(i, j).to_bits()))
+    }
     /// The `rows × cols` block stored column by column in `values` ([`Dense::store`] with 1).
     fn load(rows: usize, cols: usize, values: &[f64]) -> Dense {
         let mut d = Dense::zeros(rows, cols);
@@ -169,7 +174,7 @@ impl BlockCholesky {
             bwd_starts,
             diag_starts,
         };
-        factor.factor_blocks(a, 0)?;
+        factor.factor_blocks_until(a, 0, None)?;
         Ok(factor)
     }
 
@@ -186,23 +191,62 @@ impl BlockCholesky {
     /// When `a`'s partition is not this factor's.
     pub fn refactor_from(&mut self, a: &BlockTri, first: usize) -> Result<(), IntegratorError> {
         assert_eq!(a.partition(), &self.part, "another partition");
-        self.factor_blocks(a, first.min(self.part.n_blocks()))
+        self.factor_blocks_until(a, first.min(self.part.n_blocks()), None)
+            .map(|_| ())
+    }
+
+    /// [`BlockCholesky::refactor_from`] for `a` that equals the matrix factorised in every block
+    /// row but those of `changed` (sorted, not empty): the blocks before the first are kept,
+    /// and after every block `k` whose recomputed `G_k` has the bits it had, the blocks up to
+    /// the next changed row are kept too, since each of them depends only on `G_k` and on rows
+    /// of `a` that did not change. On a track the change of `G` made by a local change decays
+    /// along the Schur complements' recursion (their fixed point attracts), so the factor is
+    /// redone over a few tens of blocks past each change instead of to the end; where it never
+    /// settles to the same bits it is redone to the end. Either way the result is bit for bit
+    /// `BlockCholesky::factor(a)`. Returns the number of blocks recomputed.
+    ///
+    /// # Errors
+    /// Those of [`BlockCholesky::factor`] (the factor is then unusable).
+    ///
+    /// # Panics
+    /// When `a`'s partition is not this factor's, or `changed` is empty or out of range.
+    pub fn refactor_blocks(&mut self, a: &BlockTri, changed: &[usize]) -> Result<usize, IntegratorError> {
+        assert_eq!(a.partition(), &self.part, "another partition");
+        assert!(
+            !changed.is_empty()
+                && changed.windows(2).all(|w| w[0] < w[1])
+                && changed[changed.len() - 1] < self.part.n_blocks(),
+            "changed block rows must be sorted, distinct, in range and not none"
+        );
+        self.factor_blocks_until(a, changed[0], Some(changed))
     }
 
     /// Computes the factor's blocks of block rows `first ..` from `a` (those before `first`
-    /// already computed).
-    fn factor_blocks(&mut self, a: &BlockTri, first: usize) -> Result<(), IntegratorError> {
+    /// already computed); with `changed` (sorted block rows, the first `first`), skips from
+    /// every block whose `G_k` keeps its stored bits to the next changed block row (the blocks
+    /// between are those stored: [`BlockCholesky::refactor_blocks`]). Returns the number of
+    /// blocks computed.
+    fn factor_blocks_until(
+        &mut self,
+        a: &BlockTri,
+        first: usize,
+        changed: Option<&[usize]>,
+    ) -> Result<usize, IntegratorError> {
         let part = &self.part;
         let nb = part.n_blocks();
         let (fwd, bwd, diag) = (&mut self.fwd, &mut self.bwd, &mut self.diag);
         let (fwd_starts, bwd_starts, diag_starts) = (&self.fwd_starts, &self.bwd_starts, &self.diag_starts);
-        let mut g_prev = if first > 0 {
-            let p = part.size(first - 1);
-            Dense::load(p, p, &diag[diag_starts[first - 1]..diag_starts[first]])
-        } else {
-            Dense::zeros(0, 0)
+        let stored_g = |k: usize, diag: &[f64]| {
+            if k > 0 {
+                let p = part.size(k - 1);
+                Dense::load(p, p, &diag[diag_starts[k - 1]..diag_starts[k]])
+            } else {
+                Dense::zeros(0, 0)
+            }
         };
-        for k in first..nb {
+        let mut g_prev = stored_g(first, diag);
+        let (mut k, mut computed) = (first, 0);
+        while k < nb {
             let (s, o) = (part.size(k), part.offset(k));
             let (lo, _) = part.window(k);
             let strip = a.strip(k);
@@ -272,10 +316,25 @@ impl BlockCholesky {
                 let bp = &mut bwd[bwd_starts[k - 1]..bwd_starts[k]];
                 lower_transpose_solve(&g_prev, &e.transpose()).store(-1.0, &mut bp[p * p..]);
             }
-            g.store(1.0, &mut diag[diag_starts[k]..diag_starts[k + 1]]);
-            g_prev = g;
+            let stored = &mut diag[diag_starts[k]..diag_starts[k + 1]];
+            let settled = changed.is_some() && g.equals_bits(stored);
+            g.store(1.0, stored);
+            computed += 1;
+            match changed {
+                // G_k as it was: the blocks up to the next changed block row are those stored.
+                Some(rows) if settled => {
+                    let next = rows.partition_point(|&c| c <= k);
+                    let Some(&c) = rows.get(next) else { break };
+                    k = c;
+                    g_prev = stored_g(k, diag);
+                }
+                _ => {
+                    g_prev = g;
+                    k += 1;
+                }
+            }
         }
-        Ok(())
+        Ok(computed)
     }
 
     /// Order of the factorised matrix.
@@ -723,6 +782,40 @@ mod tests {
                 assert_eq!(bits(&lane1), bits(&single), "{lanes} lanes, avx {avx}");
             }
         }
+    }
+
+    #[test]
+    fn a_refactor_over_a_local_change_stops_where_the_factor_settles_bit_for_bit() {
+        // A long uniform chain of blocks (a track's K_eff: a block row repeated) with changes
+        // in block rows 40–42 and 300 of 400: the refactor stops a few tens of blocks past each
+        // change, where G_k is back to its old bits, skips to the next, and the factor is the
+        // new matrix's in every stored number.
+        let sizes = [3usize; 400];
+        let part = Partition::new(&sizes, sizes.iter().sum()).unwrap();
+        let mut old = crate::band::SymBand::zeros(part.n(), 5);
+        for i in 0..part.n() {
+            old.add(i, i, 4.0 + (i % 3) as f64);
+            for (d, v) in [(1, -0.6), (2, 0.3), (3, -0.9), (4, 0.2), (5, -0.1)] {
+                if i >= d && part.block_of(i) - part.block_of(i - d) <= 1 {
+                    old.add(i, i - d, v);
+                }
+            }
+        }
+        let mut new = old.clone();
+        for i in (part.offset(40)..part.offset(43)).chain(part.offset(300)..part.offset(301)) {
+            new.add(i, i, 1.5);
+        }
+        let mut f = BlockCholesky::factor(&BlockTri::from_band(&old, &sizes).unwrap()).unwrap();
+        let fresh = BlockCholesky::factor(&BlockTri::from_band(&new, &sizes).unwrap()).unwrap();
+        let redone = f
+            .refactor_blocks(&BlockTri::from_band(&new, &sizes).unwrap(), &[40, 41, 42, 300])
+            .unwrap();
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&f.fwd), bits(&fresh.fwd), "forward strips");
+        assert_eq!(bits(&f.bwd), bits(&fresh.bwd), "backward strips");
+        assert_eq!(bits(&f.diag), bits(&fresh.diag), "diagonal blocks");
+        println!("{redone} blocks redone");
+        assert!((8..150).contains(&redone), "{redone} blocks redone");
     }
 
     #[test]

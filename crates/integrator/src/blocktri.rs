@@ -142,26 +142,12 @@ impl BlockTri {
     ) -> Result<BlockTri, IntegratorError> {
         let n = a.n();
         let part = Partition::new(sizes, n)?;
-        let kd = a.kd();
         let mut row_block = 0;
         for i in 0..n {
             while part.offset(row_block + 1) <= i {
                 row_block += 1;
             }
-            let lo = part.offset(row_block.saturating_sub(1));
-            for j in i.saturating_sub(kd)..lo {
-                let value = a.get(i, j);
-                if value != 0.0 {
-                    return Err(IntegratorError::NotBlockTridiagonal {
-                        what,
-                        row: i,
-                        col: j,
-                        value,
-                        row_block,
-                        col_block: part.block_of(j),
-                    });
-                }
-            }
+            check_row(a, &part, i, row_block, what)?;
         }
         let b = part.n_blocks();
         let mut starts = Vec::with_capacity(b + 1);
@@ -172,16 +158,51 @@ impl BlockTri {
         }
         let mut data = vec![0.0; starts[b]];
         for k in 0..b {
-            let (lo, hi) = part.window(k);
-            let (o, s) = (part.offset(k), part.size(k));
-            let strip = &mut data[starts[k]..starts[k + 1]];
-            for (c, j) in (lo..hi).enumerate() {
-                for r in 0..s {
-                    strip[c * s + r] = a.get(o + r, j);
-                }
-            }
+            fill_strip(a, &part, k, &mut data[starts[k]..starts[k + 1]]);
         }
         Ok(BlockTri { part, starts, data })
+    }
+
+    /// Copies into `self` the block rows of `a` (of the same order) that hold one of `rows`
+    /// (sorted): where `a` differs from the matrix copied before only in those rows, `self` is
+    /// then [`BlockTri::from_band`]`(a, sizes)` in every stored number, at the cost of those
+    /// block rows. Since a band stores each entry once, a changed entry (i, j) must have both i
+    /// and j among `rows` (as the rows of a changed symmetric matrix are).
+    ///
+    /// # Errors
+    /// Those of [`BlockTri::from_band`] for the rows given (checked before anything is copied).
+    pub(crate) fn update_rows(
+        &mut self,
+        a: &SymBand,
+        rows: &[usize],
+        what: &'static str,
+    ) -> Result<(), IntegratorError> {
+        let n = self.n();
+        if a.n() != n {
+            return Err(IntegratorError::DimensionMismatch {
+                what: "the block sizes and the matrix order",
+                expected: n,
+                found: a.n(),
+            });
+        }
+        debug_assert!(rows.windows(2).all(|w| w[0] < w[1]));
+        for &i in rows {
+            check_row(a, &self.part, i, self.part.block_of(i), what)?;
+        }
+        let mut last = usize::MAX;
+        for &i in rows {
+            let k = self.part.block_of(i);
+            if k != last {
+                fill_strip(
+                    a,
+                    &self.part,
+                    k,
+                    &mut self.data[self.starts[k]..self.starts[k + 1]],
+                );
+                last = k;
+            }
+        }
+        Ok(())
     }
 
     /// Order of the matrix.
@@ -445,6 +466,43 @@ fn fused_batch_blocks<const W: usize>(
             W,
             strip_fused_add_lanes(alpha, a.strip(k), xw, b.strip(k), zw, yb, lanes)
         );
+    }
+}
+
+/// `Ok` when row `i` (of block row `row_block`) of `a` has no non-zero entry left of the
+/// block-tridiagonal pattern (the upper triangle is the lower's mirror).
+fn check_row(
+    a: &SymBand,
+    part: &Partition,
+    i: usize,
+    row_block: usize,
+    what: &'static str,
+) -> Result<(), IntegratorError> {
+    let lo = part.offset(row_block.saturating_sub(1));
+    for j in i.saturating_sub(a.kd())..lo {
+        let value = a.get(i, j);
+        if value != 0.0 {
+            return Err(IntegratorError::NotBlockTridiagonal {
+                what,
+                row: i,
+                col: j,
+                value,
+                row_block,
+                col_block: part.block_of(j),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Fills `strip` (block row `k`, column-major over its window) from `a`.
+fn fill_strip(a: &SymBand, part: &Partition, k: usize, strip: &mut [f64]) {
+    let (lo, hi) = part.window(k);
+    let (o, s) = (part.offset(k), part.size(k));
+    for (c, j) in (lo..hi).enumerate() {
+        for r in 0..s {
+            strip[c * s + r] = a.get(o + r, j);
+        }
     }
 }
 

@@ -92,6 +92,34 @@ pub(crate) fn effective_of(m_mat: &SymBand, c_mat: &SymBand, k_mat: &SymBand, dt
     keff_band
 }
 
+/// Recomputes the rows `rows` of `keff`, a matrix of [`effective_of`]'s order and bandwidth for
+/// `m_mat`, `c_mat`, `k_mat`, with the sums of [`effective_of`] in its order: where the other
+/// rows already equal [`effective_of`]'s, so does the whole matrix, bit for bit, at the cost of
+/// the rows given.
+pub(crate) fn update_effective_rows(
+    keff: &mut SymBand,
+    m_mat: &SymBand,
+    c_mat: &SymBand,
+    k_mat: &SymBand,
+    dt: f64,
+    rows: &[usize],
+) {
+    assert!(
+        keff.n() == m_mat.n() && keff.kd() == m_mat.kd().max(c_mat.kd()).max(k_mat.kd()),
+        "K_eff of another order or bandwidth"
+    );
+    let terms = [(1.0, k_mat), (2.0 / dt, c_mat), (4.0 / (dt * dt), m_mat)];
+    for &i in rows {
+        let row = keff.row_mut(i);
+        row.fill(0.0);
+        for (s, other) in terms {
+            for (d, &x) in other.row(i).iter().enumerate().take(i + 1) {
+                row[d] += s * x;
+            }
+        }
+    }
+}
+
 /// The cached columns `K_eff⁻¹ e_d` at coupling DOFs d, and the map DOF → index.
 #[derive(Debug, Clone)]
 pub(crate) struct ColumnCache {

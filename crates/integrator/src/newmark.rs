@@ -16,12 +16,15 @@
 
 use crate::band::SymBand;
 use crate::batch_key::BatchKey;
+use crate::blocktri::BlockTri;
 use crate::cholesky::{BandCholesky, SparseColumn};
-use crate::coupling::{check_parameters, effective_matrix, effective_of, ColumnCache, CouplingSolve};
+use crate::coupling::{
+    check_parameters, effective_matrix, effective_of, update_effective_rows, ColumnCache, CouplingSolve,
+};
 pub use crate::coupling::{NewtonOptions, NewtonStats, COLUMN_REL_TOL};
 use crate::error::{IntegratorError, StepError};
 use crate::state::State;
-use crate::stepper::{check_orders, consistent_acceleration, Factor, Operators, Stepper};
+use crate::stepper::{check_orders, consistent_acceleration, ChangedRows, Factor, Operators, Stepper};
 use crate::system::{Matrices, System};
 
 /// The average-acceleration stepper. Built once per run; allocates nothing while stepping.
@@ -46,10 +49,10 @@ pub struct Newmark {
     columns: ColumnCache,
     /// The fingerprint of the matrices, `dt` and options that every part above depends on.
     key: BatchKey,
-    /// `K_eff` and `M` as factorised (band storage), kept only for a system that
-    /// [`System::changes_matrices`]: what [`Stepper::change_matrices`] compares new matrices
-    /// with, to redo only the columns and factors that changed.
-    factorised: Option<Box<(SymBand, SymBand)>>,
+    /// The matrices as factorised, kept only for a system that [`System::changes_matrices`]:
+    /// what [`Stepper::change_matrices`] compares new matrices with, to redo only the rows,
+    /// columns and factors that changed.
+    factorised: Option<Box<Factorised>>,
     /// True once [`Stepper::change_matrices`] replaced the system's matrices: the parts above
     /// are no longer those of `key` ([`Newmark::reuse`] then builds anew).
     changed: bool,
@@ -59,6 +62,33 @@ pub struct Newmark {
     q: Vec<f64>,
     couplings: CouplingSolve,
     stats: NewtonStats,
+}
+
+/// What a [`Newmark`] stepper over a system that changes its matrices keeps of the matrices
+/// it factorised.
+#[derive(Debug, Clone)]
+struct Factorised {
+    /// M, C and K (band storage).
+    matrices: Matrices,
+    /// `K_eff` (band storage).
+    effective: SymBand,
+    /// The block copy of `K_eff` the block factor was made of (block operators; made at the
+    /// first change).
+    effective_blocks: Option<BlockTri>,
+}
+
+impl Factorised {
+    fn of<S: System + ?Sized>(sys: &S, dt: f64) -> Factorised {
+        Factorised {
+            matrices: Matrices {
+                mass: sys.mass().clone(),
+                damping: sys.damping().clone(),
+                stiffness: sys.stiffness().clone(),
+            },
+            effective: effective_matrix(sys, dt),
+            effective_blocks: None,
+        }
+    }
 }
 
 impl Newmark {
@@ -125,9 +155,7 @@ impl Newmark {
             mass,
             columns,
             key,
-            factorised: sys
-                .changes_matrices()
-                .then(|| Box::new((effective_matrix(sys, dt), sys.mass().clone()))),
+            factorised: sys.changes_matrices().then(|| Box::new(Factorised::of(sys, dt))),
             changed: false,
             xs: vec![0.0; n],
             p: vec![0.0; n],
@@ -210,11 +238,11 @@ impl Newmark {
             (Factor::Band(b), _) => b,
             (Factor::Block(_), Some(b)) => &*b,
             (Factor::Block(_), slot @ None) => {
-                let (effective, _) = &**self
+                let kept = self
                     .factorised
                     .as_ref()
                     .expect("columns turn stale only in change_matrices, which keeps K_eff");
-                &*slot.insert(BandCholesky::factor(effective).map_err(|e| refused_at(t, e))?)
+                &*slot.insert(BandCholesky::factor(&kept.effective).map_err(|e| refused_at(t, e))?)
             }
         };
         self.columns.refresh(dofs, band);
@@ -247,50 +275,58 @@ impl<S: System + ?Sized> Stepper<S> for Newmark {
         self.stats = NewtonStats::default();
     }
 
-    /// Rebuilds from `matrices`: the block (or band) copies of M, C and K, the factor of
-    /// `K_eff` when it changed and the factor of M when it changed; the cached columns whose
-    /// range holds a changed row of `K_eff` are marked stale and recomputed when a step first
-    /// needs one (`ColumnCache::mark_stale`; the others are exact to their truncation). With
-    /// block operators the band factor of `K_eff` is computed only then. The cost, paid only at
-    /// the shifts where the system changes its matrices, is one factorisation of `K_eff`, plus
-    /// one solve per column a step needs while stale.
+    /// Rebuilds from `matrices` what depends on the rows in which they differ from the
+    /// matrices factorised (bit for bit; M, C and K compared row by row): those rows of `K_eff`
+    /// and of the block (or band) copies of M, C and K, the factor of `K_eff` from the block of
+    /// the first changed row on, and the factor of M when M changed; the cached columns whose
+    /// range holds a changed row are marked stale and recomputed when a step first needs one
+    /// (`ColumnCache::mark_stale`; the others are exact to their truncation). With block
+    /// operators the band factor of `K_eff` is computed only then. Every number is the one a
+    /// rebuild from scratch gives. The cost, paid only at the shifts where the system changes
+    /// its matrices, is the comparison, the changed rows and the factor's tail, plus one solve
+    /// per column a step needs while stale.
     fn change_matrices(&mut self, sys: &S, matrices: Matrices, t: f64) -> Result<(), StepError> {
         let refused = |e: IntegratorError| refused_at(t, e);
         let dt = self.dt;
-        let (old_effective, old_mass) = &**self
+        let kept = self
             .factorised
-            .get_or_insert_with(|| Box::new((effective_matrix(sys, dt), sys.mass().clone())));
-        let effective = effective_of(&matrices.mass, &matrices.damping, &matrices.stiffness, dt);
-        let changed = changed_rows(old_effective, &effective);
-        let new_mass = (matrices.mass != *old_mass).then(|| matrices.mass.clone());
-        let ops = std::mem::replace(&mut self.ops, Operators::Band)
-            .rebuilt(matrices, new_mass.is_none())
-            .map_err(refused)?;
-        if !changed.is_empty() {
-            self.columns.mark_stale(&changed);
-            // The time loop's factor; with block operators the band one (the columns' source)
-            // waits until a stale column is needed.
-            ops.refactor(
+            .get_or_insert_with(|| Box::new(Factorised::of(sys, dt)));
+        let changed = ChangedRows::between(&kept.matrices, &matrices);
+        self.changed = true;
+        if changed.any.is_empty() {
+            return Ok(());
+        }
+        // K_eff in the changed rows (anew when its order or bandwidth changed).
+        let (m, c, k) = (&matrices.mass, &matrices.damping, &matrices.stiffness);
+        let rows = if kept.effective.n() == m.n() && kept.effective.kd() == m.kd().max(c.kd()).max(k.kd()) {
+            update_effective_rows(&mut kept.effective, m, c, k, dt, &changed.any);
+            changed.any.clone()
+        } else {
+            kept.effective = effective_of(m, c, k, dt);
+            kept.effective_blocks = None;
+            (0..m.n()).collect()
+        };
+        self.ops.update(&matrices, &changed).map_err(refused)?;
+        self.columns.mark_stale(&rows);
+        // The time loop's factor; with block operators the band one (the columns' source)
+        // waits until a stale column is needed.
+        self.ops
+            .refactor(
                 &mut self.keff,
-                &effective,
-                changed[0],
+                &kept.effective,
+                &rows,
+                &mut kept.effective_blocks,
                 "the effective matrix K + 2/dt C + 4/dt² M",
             )
             .map_err(refused)?;
-            self.keff_band = None;
+        self.keff_band = None;
+        if !changed.mass.is_empty() {
+            self.mass = self
+                .ops
+                .factor(&matrices.mass, "the mass matrix")
+                .map_err(refused)?;
         }
-        if let Some(m) = &new_mass {
-            self.mass = ops.factor(m, "the mass matrix").map_err(refused)?;
-        }
-        let kept = self.factorised.as_mut().expect("set above");
-        if !changed.is_empty() {
-            kept.0 = effective;
-        }
-        if let Some(m) = new_mass {
-            kept.1 = m;
-        }
-        self.ops = ops;
-        self.changed = true;
+        kept.matrices = matrices;
         Ok(())
     }
 
@@ -358,25 +394,4 @@ impl<S: System + ?Sized> Stepper<S> for Newmark {
         state.t = t1;
         Ok(())
     }
-}
-
-/// The rows (sorted) in which band matrices `old` and `new` differ in some entry, counting both
-/// rows of an off-diagonal entry; every row when their orders or bandwidths differ.
-fn changed_rows(old: &SymBand, new: &SymBand) -> Vec<usize> {
-    let n = new.n();
-    if old.n() != n || old.kd() != new.kd() {
-        return (0..n).collect();
-    }
-    let w = new.kd() + 1;
-    let mut mark = vec![false; n];
-    // Row i of the band storage holds (i, i − d) at offset d.
-    for (i, (a, b)) in old.data().chunks(w).zip(new.data().chunks(w)).enumerate() {
-        for (d, (x, y)) in a.iter().zip(b).enumerate().take(i + 1) {
-            if x.to_bits() != y.to_bits() {
-                mark[i] = true;
-                mark[i - d] = true;
-            }
-        }
-    }
-    (0..n).filter(|&i| mark[i]).collect()
 }

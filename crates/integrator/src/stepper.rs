@@ -30,7 +30,8 @@ pub trait Stepper<S: System + ?Sized> {
     fn shift(&mut self, _shift: &crate::DofShift<'_>) {}
 
     /// Steps from now on with `matrices` (those of [`System::matrices_after_shift`], at time
-    /// `t`), rebuilding every factor and cache that depends on M, C or K. The default refuses
+    /// `t`), rebuilding every factor and cache that depends on M, C or K. `sys` is the system
+    /// the stepper was built for: its own M, C and K are those the stepper started with. The default refuses
     /// ([`StepError::ChangedMatricesRefused`]): a method that cannot rebuild must not step on
     /// with stale matrices.
     fn change_matrices(
@@ -84,36 +85,86 @@ impl Factor {
     }
 }
 
-impl Operators {
-    /// The operators of `matrices` (a system's after a DOF shift) on the path of `self`: block
-    /// copies with the same partition (the mass's kept when `same_mass`), or the band matrices
-    /// themselves.
-    pub(crate) fn rebuilt(
-        self,
-        matrices: crate::system::Matrices,
-        same_mass: bool,
-    ) -> Result<Operators, IntegratorError> {
-        match self {
-            Operators::Band | Operators::OwnBand(_) => Ok(Operators::OwnBand(Box::new(matrices))),
-            Operators::Block(b) => {
-                let sizes = b.mass.block_sizes().to_vec();
-                // An unchanged M keeps its block copy (a layer change leaves the mass as it is).
-                let mass = if same_mass {
-                    b.mass
-                } else {
-                    BlockTri::from_band_named(&matrices.mass, &sizes, "the mass matrix")?
-                };
-                Ok(Operators::Block(Box::new(BlockMatrices {
-                    mass,
-                    damping: BlockTri::from_band_named(&matrices.damping, &sizes, "the damping matrix")?,
-                    stiffness: BlockTri::from_band_named(
-                        &matrices.stiffness,
-                        &sizes,
-                        "the stiffness matrix",
-                    )?,
-                })))
+/// The rows in which new matrices differ from old ones, bit for bit, matrix by matrix (sorted),
+/// and their union.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct ChangedRows {
+    pub(crate) mass: Vec<usize>,
+    pub(crate) damping: Vec<usize>,
+    pub(crate) stiffness: Vec<usize>,
+    pub(crate) any: Vec<usize>,
+}
+
+impl ChangedRows {
+    /// The changed rows from `old` to `new` (every row of a matrix whose order or bandwidth
+    /// changed). Row i of a band holds the entries (i, j ≤ i): a changed (i, j) marks both i
+    /// and j, the two rows it belongs to.
+    pub(crate) fn between(old: &crate::system::Matrices, new: &crate::system::Matrices) -> ChangedRows {
+        let mass = changed_rows(&old.mass, &new.mass);
+        let damping = changed_rows(&old.damping, &new.damping);
+        let stiffness = changed_rows(&old.stiffness, &new.stiffness);
+        let mut any: Vec<usize> = mass.iter().chain(&damping).chain(&stiffness).copied().collect();
+        any.sort_unstable();
+        any.dedup();
+        ChangedRows {
+            mass,
+            damping,
+            stiffness,
+            any,
+        }
+    }
+}
+
+/// The rows (sorted) where `new` differs from `old` in some stored bit; all of them when the
+/// order or bandwidth differs.
+fn changed_rows(old: &SymBand, new: &SymBand) -> Vec<usize> {
+    let n = new.n();
+    if old.n() != n || old.kd() != new.kd() {
+        return (0..n).collect();
+    }
+    let mut mark = vec![false; n];
+    for i in 0..n {
+        let (a, b) = (old.row(i), new.row(i));
+        if a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()) {
+            continue;
+        }
+        for (d, (x, y)) in a.iter().zip(b).enumerate().take(i + 1) {
+            if x.to_bits() != y.to_bits() {
+                mark[i] = true;
+                mark[i - d] = true;
             }
         }
+    }
+    (0..n).filter(|&i| mark[i]).collect()
+}
+
+impl Operators {
+    /// Makes these the operators of `new` (a system's matrices after a DOF shift), which differ
+    /// from those they were made of only in the rows of `changed`: block copies are updated in
+    /// the block rows of those rows ([`BlockTri::update_rows`], the same numbers as copies made
+    /// anew), band operators hold `new`.
+    ///
+    /// # Errors
+    /// Matrices that do not fit the partition ([`BlockTri::update_rows`]); the operators must
+    /// then not be used again.
+    pub(crate) fn update(
+        &mut self,
+        new: &crate::system::Matrices,
+        changed: &ChangedRows,
+    ) -> Result<(), IntegratorError> {
+        match self {
+            Operators::Band | Operators::OwnBand(_) => {
+                *self = Operators::OwnBand(Box::new(new.clone()));
+            }
+            Operators::Block(b) => {
+                b.mass.update_rows(&new.mass, &changed.mass, "the mass matrix")?;
+                b.damping
+                    .update_rows(&new.damping, &changed.damping, "the damping matrix")?;
+                b.stiffness
+                    .update_rows(&new.stiffness, &changed.stiffness, "the stiffness matrix")?;
+            }
+        }
+        Ok(())
     }
 
     /// The block copies when `sys` gives a partition (checked against M, C and K), else `Band`.
@@ -140,23 +191,32 @@ impl Operators {
     }
 
     /// Refactorises `factor` (of this path, for a matrix of `a`'s pattern) for `a`, which equals
-    /// the matrix factorised in every row before `first_row`: a block factor keeps its blocks
-    /// before the block of `first_row` ([`BlockCholesky::refactor_from`], the same bits as a new
-    /// factor), a band one is factorised anew.
+    /// the matrix factorised in every row but those of `changed` (sorted, not empty). A block
+    /// factor works on `blocks`, the block copy of the matrix factorised (made here when `None`,
+    /// else updated in the block rows of `changed`), and redoes its blocks from the block of
+    /// each changed row until they settle to their old bits ([`BlockCholesky::refactor_blocks`],
+    /// the same bits as a new factor); a band one is factorised anew.
     pub(crate) fn refactor(
         &self,
         factor: &mut Factor,
         a: &SymBand,
-        first_row: usize,
+        changed: &[usize],
+        blocks: &mut Option<BlockTri>,
         what: &'static str,
     ) -> Result<(), IntegratorError> {
         match (self, &mut *factor) {
             (Operators::Block(b), Factor::Block(f)) => {
-                let blocks = BlockTri::from_band_named(a, b.mass.block_sizes(), what)?;
-                let first = blocks
-                    .partition()
-                    .block_of(first_row.min(a.n().saturating_sub(1)));
-                f.refactor_from(&blocks, first)
+                let blocks = match blocks {
+                    Some(copy) => {
+                        copy.update_rows(a, changed, what)?;
+                        copy
+                    }
+                    None => blocks.insert(BlockTri::from_band_named(a, b.mass.block_sizes(), what)?),
+                };
+                let part = blocks.partition();
+                let mut rows: Vec<usize> = changed.iter().map(|&i| part.block_of(i)).collect();
+                rows.dedup();
+                f.refactor_blocks(blocks, &rows).map(|_| ())
             }
             _ => {
                 *factor = self.factor(a, what)?;
