@@ -40,6 +40,15 @@ fn shipped_sweeps_plan_and_smoke_runs() {
             f.display()
         );
     }
+    // A segment's structure swept by preset name is shown (and written in the job table) by
+    // that name, as the top-level `track` is.
+    let transition = sweeps_dir().join("transition.json");
+    let plan = railsweep_ok(dir.path(), &["plan", transition.to_str().unwrap()], 0);
+    let text = String::from_utf8_lossy(&plan.stdout);
+    assert!(
+        text.contains("track.segments[0].track (utf8): crts1, crts2") && !text.contains("\"ca_mortar\""),
+        "{text}"
+    );
     let out = dir.join("smoke");
     let smoke = sweeps_dir().join("smoke.json");
     run_sweep(dir.path(), &smoke, &out, &[], 0);

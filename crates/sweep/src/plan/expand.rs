@@ -139,12 +139,23 @@ fn typed_valid(canonical: &Value, source: &str) -> Result<JobSpec, String> {
     Ok(spec)
 }
 
-/// The column value of a path in a typed job.
+/// The preset kind (`"vehicle"` or `"track"`) a preset name at `path` stands for: `vehicle`,
+/// `track`, and a segment's structure `track.segments[k].track` (docs/model.md §3, "Segments").
+fn preset_kind(path: &str) -> Option<&'static str> {
+    match path {
+        "vehicle" => Some("vehicle"),
+        "track" => Some("track"),
+        p if p.starts_with("track.segments[") && p.ends_with("].track") => Some("track"),
+        _ => None,
+    }
+}
+
+/// The column value of a path in a typed job (a preset name as written).
 fn cell_of(path: &str, written: &Value, spec: &JobSpec) -> Cell {
     if path == "irregularity" {
         return Cell::Utf8(irregularity_label(&spec.irregularity));
     }
-    if let (Value::String(s), "vehicle" | "track") = (written, path) {
+    if let (Value::String(s), Some(_)) = (written, preset_kind(path)) {
         return Cell::Utf8(s.clone());
     }
     let resolved = serde_json::to_value(spec).expect("a job serialises");
@@ -372,19 +383,12 @@ impl Plan {
             for a in group {
                 let written = &a.values[row];
                 let field = format!("{}[{row}]", a.field);
-                let value = match (a.path.as_str(), written) {
-                    (key @ ("vehicle" | "track"), Value::String(name)) => {
+                let value = match (preset_kind(&a.path), written) {
+                    (Some(key), Value::String(name)) => {
                         job::preset_value(key, name).map_err(|e| err(&field, Some(written), e.to_string()))?
                     }
-                    // A segment's structure by preset name (docs/model.md §3, "Segments").
-                    (p, Value::String(name))
-                        if p.starts_with("track.segments[") && p.ends_with("].track") =>
-                    {
-                        job::preset_value("track", name)
-                            .map_err(|e| err(&field, Some(written), e.to_string()))?
-                    }
                     // A train object: its cars may be preset names (docs/model.md §12).
-                    ("vehicle", Value::Object(_)) => job::expand_vehicle(written, &src)
+                    (Some("vehicle"), Value::Object(_)) => job::expand_vehicle(written, &src)
                         .map_err(|e| err(&field, Some(written), e.message.clone()))?,
                     _ => written.clone(),
                 };
