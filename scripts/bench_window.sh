@@ -14,7 +14,9 @@
 #     1000 m, and a subgrade stiffness step (half the K30 from 1000 m on): the window's time loop
 #     per step against the defect-free window's (target within 1.25x; runs alternate defect-free
 #     and with defects, the faster of two each), and, without --quick, every summary column
-#     against the same job on the whole track (target within 0.1 %).
+#     against the same job on the whole track, and (the converged reference, free of the whole
+#     track's end reflections) the change on 1799.2 m of the profile in the window against the
+#     whole 1999.4 m track with the same run (target within 0.1 %).
 # Usage: scripts/bench_window.sh [--quick] [--changes]
 #   --quick: skip the 2 km whole-track runs; --changes: part 4 only.
 set -euo pipefail
@@ -156,4 +158,24 @@ if not QUICK:
     for name, defects in CHANGES.items():
         f, tf = run(with_defects(defects, "full"), f"full2000_{name}")
         report(f"2 km profile with the {name}, whole track vs the default window", f, tf, *best[name])
+    # The converged reference: the whole track's own ends reflect what reaches them (on the
+    # soft side of the step, what the wheels feel in the last ~300 m of the run), so the window
+    # runs on the profile's stretch [100.1, 1899.3] m and the whole track is the full 1999.4 m
+    # with the same run (start and end margins 100.1 m longer) and the same sections, as in
+    # part 1 (VALIDATION.md §7).
+    cut_path = cut(os.path.join(TMP, "profile_2km.csv"), 100.1, 1799.2 + 5, "cut1799.csv")
+    for name, defects in CHANGES.items():
+        moved = [dict(d, start_m=d["start_m"] - 100.1,
+                      length_m=min(d["length_m"], 1799.2 - (d["start_m"] - 100.1))) for d in defects]
+        w, tw = run(dict(prof, irregularity={"profile_file": cut_path},
+                         track={"preset": "crts2", "defects": moved},
+                         layout={"track_length_m": 1799.21, "window": {}}), f"cut_{name}")
+        sections = [{"name": "fastener", "x_m": w["observation_x_m"] + 100.1},
+                    {"name": "midspan", "x_m": w["midspan_x_m"] + 100.1}]
+        f, tf = run(dict(prof, track={"preset": "crts2", "defects": defects},
+                         layout={"track_length_m": 1999.41, "rear_wheel_start_m": 120.1,
+                                 "end_margin_m": 130.1, "window": "full"},
+                         vibration={"sections": sections}), f"long_{name}")
+        report(f"the {name} on 1799.2 m of the profile in the default window vs the whole 1999.4 m "
+               "track with the same run (converged)", f, tf, w, tw)
 PY
