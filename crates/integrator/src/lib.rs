@@ -12,7 +12,11 @@
 //!   unconditionally stable; Newton on the coupling forces through cached columns of the
 //!   factorised effective matrix) and [`Zhai`] (explicit two-step; refuses an unstable dt).
 //! - [`DofShift`]: a re-anchoring of the DOFs between steps (a mesh that moves with its load by
-//!   whole periods of a periodic structure), which [`run`] applies when the system asks for one.
+//!   whole periods of a periodic structure), which [`run`] applies when the system asks for one;
+//!   after it the system may hand new matrices ([`System::matrices_after_shift`]: a local change
+//!   of the structure inside the mesh), and [`Stepper::change_matrices`] redoes only what the
+//!   changed rows touch (Newmark: those rows, the factor from them until it settles,
+//!   [`BlockCholesky::refactor_blocks`], and the columns whose range holds them).
 //! - [`run`]: the one time loop: steps, checks for non-finite values, polls a cancel flag, feeds
 //!   the [`Recorder`]s and returns a [`RunReport`] whose [`StopReason`] says how the run ended.
 //! - [`PeakRecorder`] and [`HistoryRecorder`]: peaks over an evaluation window and histories at a
