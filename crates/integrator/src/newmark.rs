@@ -277,14 +277,15 @@ impl<S: System + ?Sized> Stepper<S> for Newmark {
 
     /// Rebuilds from `matrices` what depends on the rows in which they differ from the
     /// matrices factorised (bit for bit; M, C and K compared row by row): those rows of `K_eff`
-    /// and of the block (or band) copies of M, C and K, the factor of `K_eff` from the block of
-    /// the first changed row on, and the factor of M when M changed; the cached columns whose
+    /// and of the block (or band) copies of M, C and K, the block factor of `K_eff` from each
+    /// changed block row until it settles to its old bits ([`crate::BlockCholesky::refactor_blocks`];
+    /// a band factor anew), and the factor of M when M changed; the cached columns whose
     /// range holds a changed row are marked stale and recomputed when a step first needs one
     /// (`ColumnCache::mark_stale`; the others are exact to their truncation). With block
     /// operators the band factor of `K_eff` is computed only then. Every number is the one a
     /// rebuild from scratch gives. The cost, paid only at the shifts where the system changes
-    /// its matrices, is the comparison, the changed rows and the factor's tail, plus one solve
-    /// per column a step needs while stale.
+    /// its matrices, is the comparison, the changed rows and the factor's blocks near them, plus
+    /// one solve per column a step needs while stale.
     fn change_matrices(&mut self, sys: &S, matrices: Matrices, t: f64) -> Result<(), StepError> {
         let refused = |e: IntegratorError| refused_at(t, e);
         let dt = self.dt;
