@@ -50,7 +50,7 @@ pub struct BlockCholesky {
     bwd: Vec<f64>,
     bwd_starts: Vec<usize>,
     /// The diagonal factor blocks `G_k` (`s_k × s_k` each, column-major, block k at
-    /// `diag_starts[k]`): what [`BlockCholesky::refactor_from`] resumes from.
+    /// `diag_starts[k]`): what [`BlockCholesky::refactor_blocks`] resumes from.
     diag: Vec<f64>,
     diag_starts: Vec<usize>,
 }
@@ -178,25 +178,10 @@ impl BlockCholesky {
         Ok(factor)
     }
 
-    /// Refactorises in place for `a`, a matrix with this factor's partition that equals the
-    /// one factorised in every block row before `first` (block row `k` holds `A_{k,k−1}` and
-    /// `A_kk`): the factor's blocks before `first` depend on those rows only and are kept, the
-    /// others recomputed with the same operations as [`BlockCholesky::factor`], so the result
-    /// is bit for bit `BlockCholesky::factor(a)`.
-    ///
-    /// # Errors
-    /// Those of [`BlockCholesky::factor`] (the factor is then unusable).
-    ///
-    /// # Panics
-    /// When `a`'s partition is not this factor's.
-    pub fn refactor_from(&mut self, a: &BlockTri, first: usize) -> Result<(), IntegratorError> {
-        assert_eq!(a.partition(), &self.part, "another partition");
-        self.factor_blocks_until(a, first.min(self.part.n_blocks()), None)
-            .map(|_| ())
-    }
-
-    /// [`BlockCholesky::refactor_from`] for `a` that equals the matrix factorised in every block
-    /// row but those of `changed` (sorted, not empty): the blocks before the first are kept,
+    /// Refactorises in place for `a`, a matrix with this factor's partition that equals the one
+    /// factorised in every block row but those of `changed` (sorted, not empty; block row `k`
+    /// holds `A_{k,k−1}` and `A_kk`): the blocks before the first depend on the rows before it
+    /// only and are kept,
     /// and after every block `k` whose recomputed `G_k` has the bits it had, the blocks up to
     /// the next changed row are kept too, since each of them depends only on `G_k` and on rows
     /// of `a` that did not change. On a track the change of `G` made by a local change decays
@@ -819,10 +804,11 @@ mod tests {
     }
 
     #[test]
-    fn a_refactor_from_a_block_row_is_a_new_factor_bit_for_bit() {
+    fn a_refactor_of_every_block_row_from_a_change_on_is_a_new_factor_bit_for_bit() {
         // Two matrices that agree in every block row before `first` (a change from row
         // `offset(first)` on, as a moving window over a local change gives): the old factor
-        // refactorised from `first` equals the new matrix's factor in every stored number.
+        // refactorised over the block rows from `first` on equals the new matrix's factor in
+        // every stored number.
         let part = Partition::new(&SIZES, SIZES.iter().sum()).unwrap();
         for first in [0, 1, 4, 9] {
             let old = random_band(&SIZES, 3);
@@ -838,20 +824,16 @@ mod tests {
             }
             let mut f = BlockCholesky::factor(&BlockTri::from_band(&old, &SIZES).unwrap()).unwrap();
             let fresh = BlockCholesky::factor(&BlockTri::from_band(&new, &SIZES).unwrap()).unwrap();
-            f.refactor_from(&BlockTri::from_band(&new, &SIZES).unwrap(), first)
+            let changed: Vec<usize> = (first..SIZES.len()).collect();
+            f.refactor_blocks(&BlockTri::from_band(&new, &SIZES).unwrap(), &changed)
                 .unwrap();
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&f.fwd), bits(&fresh.fwd), "first {first}: forward strips");
             assert_eq!(bits(&f.bwd), bits(&fresh.bwd), "first {first}: backward strips");
             assert_eq!(bits(&f.diag), bits(&fresh.diag), "first {first}: diagonal blocks");
-            // And the change is seen: refactorising from past it keeps the old factor.
-            if first > 0 {
-                let mut stale = BlockCholesky::factor(&BlockTri::from_band(&old, &SIZES).unwrap()).unwrap();
-                stale
-                    .refactor_from(&BlockTri::from_band(&new, &SIZES).unwrap(), SIZES.len())
-                    .unwrap();
-                assert_ne!(bits(&stale.fwd), bits(&fresh.fwd), "first {first}");
-            }
+            // And the change is seen: the factor left as it was is not the new one.
+            let stale = BlockCholesky::factor(&BlockTri::from_band(&old, &SIZES).unwrap()).unwrap();
+            assert_ne!(bits(&stale.fwd), bits(&fresh.fwd), "first {first}");
         }
     }
 }

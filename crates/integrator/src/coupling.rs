@@ -81,35 +81,34 @@ pub(crate) fn effective_matrix<S: System + ?Sized>(sys: &S, dt: f64) -> SymBand 
     effective_of(sys.mass(), sys.damping(), sys.stiffness(), dt)
 }
 
-/// [`effective_matrix`] of the matrices `m_mat`, `c_mat`, `k_mat` (the same sums in the same
-/// order).
+/// [`effective_matrix`] of the matrices `m_mat`, `c_mat`, `k_mat`: every row by
+/// [`update_effective_rows`].
 pub(crate) fn effective_of(m_mat: &SymBand, c_mat: &SymBand, k_mat: &SymBand, dt: f64) -> SymBand {
     let kd = m_mat.kd().max(c_mat.kd()).max(k_mat.kd());
-    let mut keff_band = SymBand::zeros(m_mat.n(), kd);
-    keff_band.add_scaled(1.0, k_mat);
-    keff_band.add_scaled(2.0 / dt, c_mat);
-    keff_band.add_scaled(4.0 / (dt * dt), m_mat);
-    keff_band
+    let mut keff = SymBand::zeros(m_mat.n(), kd);
+    update_effective_rows(&mut keff, m_mat, c_mat, k_mat, dt, 0..m_mat.n());
+    keff
 }
 
-/// Recomputes the rows `rows` of `keff`, a matrix of [`effective_of`]'s order and bandwidth for
-/// `m_mat`, `c_mat`, `k_mat`, with the sums of [`effective_of`] in its order: where the other
-/// rows already equal [`effective_of`]'s, so does the whole matrix, bit for bit, at the cost of
-/// the rows given.
+/// Computes the rows `rows` of `keff`, a matrix of the order of `m_mat`, `c_mat`, `k_mat` and
+/// the widest of their bandwidths: `K + (2/dt) C + (4/dt²) M`, entry by entry summed in that
+/// order. The one formula of `K_eff`: [`effective_of`] computes every row with it, and a matrix
+/// change recomputes the changed rows only ([`crate::Stepper::change_matrices`]), so the two
+/// give the same bits.
 pub(crate) fn update_effective_rows(
     keff: &mut SymBand,
     m_mat: &SymBand,
     c_mat: &SymBand,
     k_mat: &SymBand,
     dt: f64,
-    rows: &[usize],
+    rows: impl IntoIterator<Item = usize>,
 ) {
     assert!(
         keff.n() == m_mat.n() && keff.kd() == m_mat.kd().max(c_mat.kd()).max(k_mat.kd()),
         "K_eff of another order or bandwidth"
     );
     let terms = [(1.0, k_mat), (2.0 / dt, c_mat), (4.0 / (dt * dt), m_mat)];
-    for &i in rows {
+    for i in rows {
         let row = keff.row_mut(i);
         row.fill(0.0);
         for (s, other) in terms {

@@ -300,7 +300,7 @@ impl<S: System + ?Sized> Stepper<S> for Newmark {
         // K_eff in the changed rows (anew when its order or bandwidth changed).
         let (m, c, k) = (&matrices.mass, &matrices.damping, &matrices.stiffness);
         let rows = if kept.effective.n() == m.n() && kept.effective.kd() == m.kd().max(c.kd()).max(k.kd()) {
-            update_effective_rows(&mut kept.effective, m, c, k, dt, &changed.any);
+            update_effective_rows(&mut kept.effective, m, c, k, dt, changed.any.iter().copied());
             changed.any.clone()
         } else {
             kept.effective = effective_of(m, c, k, dt);

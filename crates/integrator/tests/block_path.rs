@@ -5,7 +5,7 @@
 //! runs (the per-step bound carried by the method's error propagation).
 mod common;
 
-use common::{layered_track, merge_pairs, simulate, Coupling, Law, Path, TestSystem};
+use common::{layered_track, merge_pairs, rolling_wheel, simulate, Coupling, Law, Path, TestSystem};
 use faer::{Mat, Side};
 use railsweep_integrator::{
     IntegratorError, Newmark, NewtonOptions, State, Stepper, StopReason, SymBand, System, Zhai, ZhaiOptions,
@@ -29,18 +29,8 @@ fn system(partition: Option<Vec<usize>>) -> TestSystem {
     let (mut sys, rail) = layered_track(48, 7);
     let blocks = sys.partition.take().unwrap();
     sys.partition = partition.map(|p| if p.is_empty() { blocks } else { p });
-    let g_const = 1e-4 / FORCE_SCALE.powf(2.0 / 3.0);
-    sys.couplings.push(Coupling {
-        law: Law::Hertz { g_const },
-        path: Path::MovingOver {
-            mass: 1,
-            nodes: rail.clone(),
-            s0: 6.0,
-            speed: 60.0,
-            rough_amp: 1.5e-4,
-            rough_k: 15.0,
-        },
-    });
+    sys.couplings
+        .push(rolling_wheel(&rail, 60.0, 1.5e-4, FORCE_SCALE));
     sys.couplings.push(Coupling {
         law: Law::Linear { k: 3e7 },
         path: Path::Fixed {

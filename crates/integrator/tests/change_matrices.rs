@@ -7,7 +7,7 @@
 //! with and without a wheel rolling over the changes.
 mod common;
 
-use common::{layered_track, Coupling, Law, Path, TestSystem};
+use common::{layered_track, rolling_wheel, TestSystem};
 use railsweep_integrator::{Matrices, Newmark, NewtonOptions, State, Stepper, SymBand};
 
 const FORCE_SCALE: f64 = 2300.0 * 9.81;
@@ -30,18 +30,7 @@ fn base(wheel: bool) -> (TestSystem, Vec<usize>) {
         sys.f1[rail[15]] = 5e3;
         sys.omega_f = 2.0 * std::f64::consts::PI * 80.0;
     } else {
-        let g_const = 1e-4 / FORCE_SCALE.powf(2.0 / 3.0);
-        sys.couplings.push(Coupling {
-            law: Law::Hertz { g_const },
-            path: Path::MovingOver {
-                mass: 1,
-                nodes: rail.clone(),
-                s0: 6.0,
-                speed: 200.0,
-                rough_amp: 1e-5,
-                rough_k: 15.0,
-            },
-        });
+        sys.couplings.push(rolling_wheel(&rail, 200.0, 1e-5, FORCE_SCALE));
     }
     (sys, rail)
 }

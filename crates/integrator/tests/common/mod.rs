@@ -443,6 +443,25 @@ pub fn layered_track(n_stations: usize, joint_every: usize) -> (TestSystem, Vec<
     (sys, rail)
 }
 
+/// The wheel of [`layered_track`] (DOF 1) rolling over its rail nodes `rail` from node 6 at
+/// `speed` nodes/s on a Hertz contact whose static compression under `force_scale` is 1e-4,
+/// over a roughness of amplitude `rough_amp` at 15 rad per node.
+pub fn rolling_wheel(rail: &[usize], speed: f64, rough_amp: f64, force_scale: f64) -> Coupling {
+    Coupling {
+        law: Law::Hertz {
+            g_const: 1e-4 / force_scale.powf(2.0 / 3.0),
+        },
+        path: Path::MovingOver {
+            mass: 1,
+            nodes: rail.to_vec(),
+            s0: 6.0,
+            speed,
+            rough_amp,
+            rough_k: 15.0,
+        },
+    }
+}
+
 /// Merges neighbouring blocks of a partition pairwise (a coarser partition for which a block
 /// tridiagonal matrix stays block tridiagonal).
 pub fn merge_pairs(sizes: &[usize]) -> Vec<usize> {
