@@ -2,7 +2,7 @@
 //! bits (every state at every step, the coupling forces and gaps, the recorded peaks and
 //! histories, the stop reason and the Newton counts), whatever the batch size, the other lanes,
 //! the lanes' step counts, failures, refills and the kernels (AVX or portable).
-mod common;
+use crate::common;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 

@@ -3,7 +3,7 @@
 //! over a rough rail, plus a fixed linear coupling. The block path must give the band path's
 //! histories to rounding: step by step from the same state (a per-step bound), and over whole
 //! runs (the per-step bound carried by the method's error propagation).
-mod common;
+use crate::common;
 
 use common::{layered_track, merge_pairs, rolling_wheel, simulate, Coupling, Law, Path, TestSystem};
 use faer::{Mat, Side};

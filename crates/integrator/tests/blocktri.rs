@@ -2,7 +2,7 @@
 //! `BandCholesky` and faer's dense LLᵀ, the block products against the band product, and the
 //! refusal of a band that is not block tridiagonal. Random matrices come from a seeded LCG (the
 //! seeds below are part of the test).
-mod common;
+use crate::common;
 
 use common::Lcg;
 use faer::linalg::solvers::Solve;

@@ -5,7 +5,7 @@
 //! of those rows and the factor from the first changed block, and keeps the compliance columns
 //! whose range holds no changed row: every number is then the fresh stepper's, bit for bit,
 //! with and without a wheel rolling over the changes.
-mod common;
+use crate::common;
 
 use common::{layered_track, rolling_wheel, TestSystem};
 use railsweep_integrator::{Matrices, Newmark, NewtonOptions, State, Stepper, SymBand};

@@ -1,6 +1,6 @@
 //! The band Cholesky factorisation against faer's dense LLᵀ, and the local inverse column against
 //! the full solve. Random matrices come from a seeded LCG (seeds below are part of the test).
-mod common;
+use crate::common;
 
 use common::Lcg;
 use faer::linalg::solvers::Solve;

@@ -1,5 +1,5 @@
 //! The driver: what recorders see, cancellation, non-finite states, and the stop reasons.
-mod common;
+use crate::common;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 

@@ -1,7 +1,7 @@
 //! A mass on a one-sided Hertz spring `P = (g/G)^{3/2}` (g > 0, else 0): static compression, the
 //! contact duration of an elastic impact (Johnson, Contact Mechanics, 1985, §11.4), loss of
 //! contact and landing, Newton's iteration counts, and Newmark and Zhai against each other.
-mod common;
+use crate::common;
 
 use common::{crossing, hertz_mass, simulate, simulate_with, Law, Method, Run, METHODS};
 use railsweep_integrator::{Newmark, NewtonOptions, StopReason, Zhai, ZhaiOptions};

@@ -1,6 +1,6 @@
 //! Newmark: energy conservation, and the compliance/Newton path against a dense reference that
 //! puts linear couplings straight into the matrix.
-mod common;
+use crate::common;
 
 use common::{chain, energy, initial_state, simulate, Coupling, Law, Path, TestSystem};
 use faer::linalg::solvers::Solve;

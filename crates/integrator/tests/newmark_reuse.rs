@@ -2,7 +2,7 @@
 //! `Newmark::new` for the new system (every state at every step, the Newton counts, the cached
 //! columns) — when the matrices are the same (factors and columns kept, missing columns added)
 //! and when they differ (rebuilt).
-mod common;
+use crate::common;
 
 use common::slab_track::{p0, SlabTrack, TrackSpec};
 use common::{layered_track, simulate, Coupling, Law, Path, TestSystem};

@@ -1,6 +1,6 @@
 //! Both steppers on 1-DOF and 2-DOF oscillators: the exact discrete solution of each method, and
 //! second-order convergence to the closed-form continuous solution.
-mod common;
+use crate::common;
 
 use common::{simulate_with, Method, Oscillator, TwoDof, METHODS};
 use railsweep_integrator::StopReason;

@@ -1,6 +1,6 @@
 //! Zhai's method: central differences at ψ = φ = 1/2, its stability limit on both sides, and the
 //! stability check of `Zhai::new` against exact highest frequencies.
-mod common;
+use crate::common;
 
 use common::{chain, chain_omega_max, initial_state, simulate, Coupling, Law, Oscillator, Path};
 use faer::{Mat, Side};

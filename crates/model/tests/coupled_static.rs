@@ -1,7 +1,7 @@
 //! docs/model.md §9.3 on the full coupled system: the static state under gravity carries exactly
 //! `P0` on every wheel and satisfies the complete nonlinear static equations.
 
-mod support;
+use crate::support;
 
 use railsweep_integrator::System as _;
 use railsweep_model::coupled::{CoupledSystem, RunLayout};

@@ -2,7 +2,7 @@
 //! independent quadrature, the exact tiling of the band, the documented phase derivation, the
 //! Hermite interpolation against direct summation, reproducibility and independence of seeds.
 
-mod support;
+use crate::support;
 
 use std::f64::consts::TAU;
 

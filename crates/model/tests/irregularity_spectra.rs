@@ -1,7 +1,7 @@
 //! Spectra, band variances and specs (docs/model.md §5): the formulas of docs/model.md §5 typed in
 //! again here, the RMS figures, an independent quadrature, labels, serde shapes and errors.
 
-mod support;
+use crate::support;
 
 use std::f64::consts::TAU;
 

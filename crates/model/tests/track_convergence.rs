@@ -5,7 +5,7 @@
 //! O(h⁴) (nodal superconvergence, 2(p − 1) with p = 3); the load and the responses are at
 //! nodes, so each halving of l_e should divide the change by ~16 once in the asymptotic range.
 
-mod support;
+use crate::support;
 
 use railsweep_model::params::TrackParams;
 use railsweep_model::presets;

@@ -4,7 +4,7 @@
 //! a soft subgrade (edges off the mesh) and a pad scatter, the static state still carries the
 //! four wheel loads through every layer.
 
-mod support;
+use crate::support;
 
 use nalgebra::{DMatrix, DVector};
 use railsweep_model::coupled::{CoupledSystem, RunLayout};

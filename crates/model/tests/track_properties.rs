@@ -2,7 +2,7 @@
 //! independent quadrature, rigid-body motions, total mass, unit-slab joints, definiteness and
 //! the position → DOF maps.
 
-mod support;
+use crate::support;
 
 use faer::Side;
 use railsweep_model::params::{SlabKind, TrackParams};

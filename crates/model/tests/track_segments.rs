@@ -5,7 +5,7 @@
 //! step made as segments equals, to rounding, the same step made as a defect over
 //! `[X_J, L]` when `X_J` is on a slab boundary (the form an independent peer code was checked against, VALIDATION.md §9).
 
-mod support;
+use crate::support;
 
 use railsweep_model::params::TrackParams;
 use railsweep_model::presets;

@@ -7,7 +7,7 @@
 //! relative to the rail's (the rail's supports sink by at most the largest slab deflection, so
 //! the rail deflection changes by no more than that).
 
-mod support;
+use crate::support;
 
 use railsweep_model::params::TrackParams;
 use railsweep_model::presets;

@@ -2,7 +2,7 @@
 //! cars) through every layer of the track, every wheel carries its car's `P0`, the complete
 //! nonlinear static equations hold, and a train of one car is the single vehicle to the bit.
 
-mod support;
+use crate::support;
 
 use railsweep_integrator::System as _;
 use railsweep_model::coupled::{CoupledSystem, RunLayout};

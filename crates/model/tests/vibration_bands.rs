@@ -2,7 +2,7 @@
 //! and edges against IEC 61260-1, nominal labels against the ISO 266 list written out here,
 //! and the lowest/highest resolved bands against the defining inequalities.
 
-mod support;
+use crate::support;
 
 use railsweep_model::vibration::*;
 use support::assert_field;

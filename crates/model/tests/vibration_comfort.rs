@@ -6,7 +6,7 @@
 //! public transcriptions (one of them of GB/T 13441.1-2007, the Chinese identical adoption)
 //! that agree with each other to every digit; they were not read in the standard itself.
 
-mod support;
+use crate::support;
 
 use railsweep_model::vibration::*;
 use support::{assert_field, sine};

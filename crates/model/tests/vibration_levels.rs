@@ -5,7 +5,7 @@
 //! over the bins) and all bins to the Hann-weighted mean square of the record; white noise of
 //! variance σ² puts `σ² (f_hi − f_lo)/(fs/2)` into a range of bands on average.
 
-mod support;
+use crate::support;
 
 use railsweep_model::vibration::*;
 use support::{assert_field, sine, uniform_noise};

@@ -4,7 +4,7 @@
 //! uniform sample it is `p/100` within its sampling error; a sine `ΔP sin θ` has the quantile
 //! `ΔP sin(π(p/100 − ½))`, so over whole periods `Q_0.15% = P0 − ΔP cos(0.0015 π)`.
 
-mod support;
+use crate::support;
 
 use std::f64::consts::PI;
 

@@ -3,7 +3,7 @@
 //! (A in cm/s²), the classic single-frequency formula as a cross-check, the window-length
 //! effect of the line sum, the scales, and bad options.
 
-mod support;
+use crate::support;
 
 use railsweep_model::vibration::*;
 use support::{assert_field, sine, uniform_noise};

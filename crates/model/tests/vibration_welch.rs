@@ -2,7 +2,7 @@
 //! square exactly (scaling), the variance of white noise statistically, white noise is flat
 //! at `2σ² dt`, and a sine's peak sits at its frequency with its mean square A²/2.
 
-mod support;
+use crate::support;
 
 use std::f64::consts::TAU;
 

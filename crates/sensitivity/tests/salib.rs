@@ -4,7 +4,7 @@
 //! The interpreter can be overridden with the PYTHON environment variable. Each test
 //! starts Python once (importing SALib takes a second or two).
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

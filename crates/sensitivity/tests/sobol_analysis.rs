@@ -1,6 +1,6 @@
 //! Sobol analysis: bootstrap intervals, error handling, non-finite policy.
 
-mod common;
+use crate::common;
 
 use common::*;
 use railsweep_sensitivity::analysis::sobol::{analyze, analyze_layout, SobolAnalysisOptions};

@@ -3,7 +3,7 @@
 //! maximum absolute error over all indices of one kind; the tolerances are a few
 //! times the values measured when the test was written (printed with --nocapture).
 
-mod common;
+use crate::common;
 
 use common::*;
 use railsweep_sensitivity::analysis::sobol::{analyze, SobolAnalysisOptions, SobolIndices};

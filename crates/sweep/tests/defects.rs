@@ -2,7 +2,7 @@
 //! contact-force oscillation of the wheel passing over it, on an otherwise smooth, uniform track;
 //! and a void of zero length gives the same summary, to the bit, as no defect.
 
-mod support;
+use crate::support;
 
 use railsweep_sweep::job::runner::run_job;
 use railsweep_sweep::job::spec::JobSpec;

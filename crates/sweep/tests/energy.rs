@@ -5,7 +5,7 @@
 //! Newmark integrates the balance to second order: the residual `E(t) − E(0) − W(t)` must be
 //! small against the energy exchanged and fall ≈ 4× when dt is halved.
 
-mod support;
+use crate::support;
 
 use railsweep_integrator::{run, Newmark, NewtonOptions, Recorder, State, StateView, Stepper, System};
 use railsweep_model::coupled::CoupledSystem;

@@ -3,7 +3,7 @@
 //! force by less than 0.5 %, and a wheel that leaves the rail over a deep dip is counted and
 //! lands again.
 
-mod support;
+use crate::support;
 
 use railsweep_sweep::job::runner::run_job;
 use railsweep_sweep::job::spec::JobSpec;

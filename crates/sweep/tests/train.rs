@@ -6,7 +6,7 @@
 //!
 //! Cost: the tests use n_sub = 2 and larger time steps where the oracle allows (said at each).
 
-mod support;
+use crate::support;
 
 use railsweep_sweep::job::runner::run_job;
 use railsweep_sweep::job::spec::JobSpec;

@@ -5,7 +5,7 @@
 //! here) moves less than 0.5 dB at every section and layer; the rail level of the band holding
 //! the mesh line `n_sub·V/l_s` (513 Hz, the 500 Hz band) does not converge.
 
-mod support;
+use crate::support;
 
 use std::collections::BTreeMap;
 

@@ -11,7 +11,7 @@
 //! sections at the same absolute positions): on this layout it is within 5.6e-5 of the same run
 //! with the ends 200.2 m farther (VALIDATION.md §7).
 
-mod support;
+use crate::support;
 
 use std::path::Path;
 
