@@ -19,7 +19,7 @@ use railsweep_model::coupled::CoupledSystem;
 use railsweep_model::irregularity::Dip;
 use railsweep_model::vehicle::{VehicleMatrices, N_VEHICLE_DOF, WHEELSET_Z};
 use railsweep_sweep::job::prepare::{prepare, PreparedJob};
-use railsweep_sweep::job::resolve::{apply_overrides, canonical_job, typed};
+use railsweep_sweep::job::resolve::{canonical_job, typed};
 use railsweep_sweep::job::spec::JobSpec;
 use serde_json::{json, Value};
 
@@ -199,127 +199,18 @@ fn a_flat_is_the_cosine_dip_under_its_wheel_at_every_revolution() {
 // ---------------------------------------------------------------------------------------------
 // (c) The energy balance with a flat.
 
-fn energy(sys: &CoupledSystem, s: &State) -> f64 {
-    let n = s.x.len();
-    let mut mv = vec![0.0; n];
-    sys.mass().mul_vec_add(1.0, &s.v, &mut mv);
-    let mut kx = vec![0.0; n];
-    sys.stiffness().mul_vec_add(1.0, &s.x, &mut kx);
-    let mut f = vec![0.0; n];
-    sys.add_external_force(s.t, &mut f);
-    let g = sys.contact().g();
-    let mut e = 0.0;
-    for i in 0..n {
-        e += 0.5 * s.v[i] * mv[i] + 0.5 * s.x[i] * kx[i] - f[i] * s.x[i];
-    }
-    for j in 0..sys.n_couplings() {
-        let d = sys.gap(j, s.t).eval(&s.x);
-        if d > 0.0 {
-            // U(δ) = ∫ (δ/G)^{3/2} dδ = (2/5) G^{-3/2} δ^{5/2}.
-            e += 0.4 * d.powf(2.5) / g.powf(1.5);
-        }
-    }
-    e
-}
-
-/// The power of the contacts' explicit time dependence:
-/// `Σ_j P_j ∂δ_j/∂t = −Σ_j P_j V (w_r′(x_j) + η′(x_j) + r_j′(V t))`.
-fn power(sys: &CoupledSystem, s: &State) -> f64 {
-    let v = sys.speed_m_per_s();
-    let mut p = 0.0;
-    for j in 0..sys.n_couplings() {
-        let xj = sys.wheel_x(j, s.t);
-        let rp = sys.track().rail_point(xj).unwrap();
-        let slope_rail: f64 = (0..4)
-            .map(|i| rp.dn_dx[i] * s.x[N_VEHICLE_DOF + rp.dofs[i]])
-            .sum();
-        let slope_eta = sys.profile_at(xj).1;
-        let slope_wheel = sys.wheel_deviation(j, s.t).1;
-        p -= s.coupling_force[j] * v * (slope_rail + slope_eta + slope_wheel);
-    }
-    p
-}
-
-struct Balance<'a> {
-    sys: &'a CoupledSystem,
-    dt: f64,
-    e0: f64,
-    work: f64,
-    wheel_work: f64,
-    last_power: f64,
-    last_wheel_power: f64,
-    worst_residual: f64,
-    max_abs_work: f64,
-}
-
-impl Recorder for Balance<'_> {
-    fn record(&mut self, step: usize, s: &StateView<'_>) {
-        let s = &s.to_state();
-        let p = power(self.sys, s);
-        let v = self.sys.speed_m_per_s();
-        let pw = -s.coupling_force[0] * v * self.sys.wheel_deviation(0, s.t).1;
-        if step == 0 {
-            self.e0 = energy(self.sys, s);
-        } else {
-            self.work += 0.5 * self.dt * (self.last_power + p);
-            self.wheel_work += (0.5 * self.dt * (self.last_wheel_power + pw)).abs();
-            let r = energy(self.sys, s) - self.e0 - self.work;
-            self.worst_residual = self.worst_residual.max(r.abs());
-            self.max_abs_work = self.max_abs_work.max(self.work.abs());
-        }
-        self.last_power = p;
-        self.last_wheel_power = pw;
-    }
-}
-
-/// The undamped job with a flat on the leading wheel at `dt`: (worst residual, largest |W|,
-/// the work exchanged through the flat alone), J.
+/// The undamped job with a flat on the leading wheel at `dt` (crate::support::energy): (worst
+/// residual, largest |W|, the work exchanged through the flat alone), J.
 fn balance(dt: f64) -> (f64, f64, f64) {
     // A 60 mm × 0.1 mm rounded flat under crh380a at 80 km/h on crts2, every damper removed:
     // 54 steps over the flat at dt 5e-5 s.
     let raw = json!({
-        "vehicle": "crh380a", "track": "crts2", "speed_kmh": 80, "dt_s": dt,
+        "vehicle": "crh380a", "track": "crts2", "speed_kmh": 80,
         "layout": {"track_length_m": 70.0, "rear_wheel_start_m": 2.0, "lead_in_m": 5.0, "end_margin_m": 10.0},
         "wheels": [{"wheel": 1, "flat": {"length_m": 0.06, "depth_m": 0.1e-3, "first_contact_m": 45.0}}]
     });
-    let mut v = canonical_job(&raw, Path::new("."), "test").unwrap();
-    let zero: Vec<(String, Value)> = [
-        "vehicle.primary_damping_ns_per_m",
-        "vehicle.secondary_damping_ns_per_m",
-        "track.rail_pad.damping_ns_per_m",
-        "track.ca_mortar.damping_ns_per_m2",
-        "track.subgrade.damping_ns_per_m2",
-    ]
-    .iter()
-    .map(|p| (p.to_string(), json!(0.0)))
-    .collect();
-    apply_overrides(&mut v, &zero, "test").unwrap();
-    let spec = typed(&v, "test").unwrap();
-    let mut prepared = prepare(&spec).unwrap();
-    let sys = &prepared.system;
-    let mut newmark = Newmark::new(sys, dt, NewtonOptions::with_force_scale(sys.p0_n())).unwrap();
-    newmark.initialise(sys, &mut prepared.initial);
-    let mut rec = Balance {
-        sys,
-        dt,
-        e0: 0.0,
-        work: 0.0,
-        wheel_work: 0.0,
-        last_power: 0.0,
-        last_wheel_power: 0.0,
-        worst_residual: 0.0,
-        max_abs_work: 0.0,
-    };
-    let report = run(
-        sys,
-        &mut newmark,
-        &mut prepared.initial,
-        prepared.n_steps,
-        &mut [&mut rec],
-        None,
-    );
-    assert_eq!(report.steps, prepared.n_steps);
-    (rec.worst_residual, rec.max_abs_work, rec.wheel_work)
+    let m = crate::support::energy::balance(&raw, dt);
+    (m.worst_residual, m.max_abs_work, m.wheel_work)
 }
 
 #[test]

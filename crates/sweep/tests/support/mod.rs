@@ -4,6 +4,8 @@
 //! against the working directory.
 #![allow(dead_code)]
 
+pub mod energy;
+
 use std::path::Path;
 
 use railsweep_sweep::job::resolve::{apply_overrides, canonical_job, typed};
