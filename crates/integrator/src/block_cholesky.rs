@@ -181,10 +181,9 @@ impl BlockCholesky {
     /// Refactorises in place for `a`, a matrix with this factor's partition that equals the one
     /// factorised in every block row but those of `changed` (sorted, not empty; block row `k`
     /// holds `A_{k,k−1}` and `A_kk`): the blocks before the first depend on the rows before it
-    /// only and are kept,
-    /// and after every block `k` whose recomputed `G_k` has the bits it had, the blocks up to
-    /// the next changed row are kept too, since each of them depends only on `G_k` and on rows
-    /// of `a` that did not change. On a track the change of `G` made by a local change decays
+    /// only and are kept, and after every block `k` whose recomputed `G_k` has the bits it had,
+    /// the blocks up to the next changed row are kept too, since each of them depends only on
+    /// `G_k` and on rows of `a` that did not change. On a track the change of `G` made by a local change decays
     /// along the Schur complements' recursion (their fixed point attracts), so the factor is
     /// redone over a few tens of blocks past each change instead of to the end; where it never
     /// settles to the same bits it is redone to the end. Either way the result is bit for bit
