@@ -2,7 +2,7 @@
 # The moving computational window (docs/model.md §7, "Moving window"), measured in one run
 # (called by scripts/bench.sh, or alone):
 #  1. the standard job (crh380a / crts2 / 300 km/h / a German low 1-50 m profile / dt 1e-4 s,
-#     the default layout) on 599.95 m: in the default window (160 m behind, 240 m ahead), on that
+#     the default layout) on 599.95 m: in the default window (160 m behind, 260 m ahead), on that
 #     whole track and on the whole track 100.1 m longer at either end (the converged reference,
 #     as in crates/sweep/tests/window.rs): every summary column compared, the largest relative
 #     differences, the time-loop times;
@@ -102,7 +102,7 @@ if not CHANGES_ONLY:
     a, ta = run(std(0.0, "full"), "std_full")
     c, tc = run(std(100.1, "full"), "std_long")
     b, tb = run(std(0.0, {}), "std_window")
-    report("standard job on 599.95 m, whole track vs the default window (160 m behind, 240 m ahead)", a, ta, b, tb)
+    report("standard job on 599.95 m, whole track vs the default window (160 m behind, 260 m ahead)", a, ta, b, tb)
     report("the same, the whole track 100.1 m longer at either end (converged) vs the default window", c, tc, b, tb)
     report("the same, the whole track 100.1 m longer at either end vs the 599.95 m whole track", c, tc, a, ta)
 

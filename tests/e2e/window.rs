@@ -71,7 +71,7 @@ fn bad_window_settings_exit_2_naming_the_field() {
 fn plan_and_summary_report_the_solved_mesh() {
     let dir = TempDir::new("window-plan");
     // 600 m of crts2 (923 bays = 599.95 m) in a window of 160 m behind + 20 m from the last to
-    // the first wheel + 240 m ahead (the default margins), in whole periods, plus the period of
+    // the first wheel + 260 m ahead (the default margins), in whole periods, plus the period of
     // a jump.
     let base = job_with(json!({"track_length_m": 600, "window": {}}), json!("crts2"));
     let sweep = write_sweep(
@@ -107,12 +107,12 @@ fn plan_and_summary_report_the_solved_mesh() {
         s["window_length_m"].as_f64().unwrap(),
     );
     assert!((track - 599.95).abs() < 1e-9, "{track}");
-    // ⌈(160 + 20 + 240) / 0.65⌉ + 1 = 648 periods; 10 vehicle DOFs and 6 at each of the
-    // 648 · 2 + 1 stations (n_sub 2).
-    assert!((window - 648.0 * 0.65).abs() < 1e-9, "{window}");
+    // ⌈(160 + 20 + 260) / 0.65⌉ + 1 = 678 periods; 10 vehicle DOFs and 6 at each of the
+    // 678 · 2 + 1 stations (n_sub 2).
+    assert!((window - 678.0 * 0.65).abs() < 1e-9, "{window}");
     assert_eq!(
         s["n_dof"].as_u64().unwrap(),
-        10 + 6 * (648 * 2 + 1),
+        10 + 6 * (678 * 2 + 1),
         "{}",
         s["n_dof"]
     );

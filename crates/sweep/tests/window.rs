@@ -101,7 +101,7 @@ fn the_default_window_gives_the_converged_whole_track_peaks() {
     assert_eq!(get(&win, "n_steps"), get(&reference, "n_steps"));
 
     // Every response column within 0.1 % of the converged whole track (measured here at most
-    // 3.6e-4, the unfiltered mid-span slab acceleration, and 3.1e-4 the rail's; with 120 m
+    // 3.5e-4, the unfiltered mid-span slab acceleration, and 3.1e-4 the rail's; with 120 m
     // margins such columns are up to 2.0e-3 off, VALIDATION.md §7, so this bound tells the
     // default margins from shorter ones).
     let reference: std::collections::HashMap<_, _> = responses(&reference).into_iter().collect();
@@ -169,8 +169,8 @@ fn over_a_void_and_a_segment_step_the_window_gives_the_converged_whole_track_pea
         let r = full[name];
         let rel = if r == w { 0.0 } else { (r - w).abs() / r.abs() };
         eprintln!("{what} {name}: converged whole track {r}, window {w}: {rel:e}");
-        // Measured at most 3.4e-4 (unfiltered track accelerations), as the defect-free
-        // window's 3.6e-4 in the first test: the change adds no error of its own.
+        // Measured at most 3.1e-4 (unfiltered track accelerations), as the defect-free
+        // window's 3.5e-4 in the first test: the change adds no error of its own.
         assert!(
             rel <= 1e-3,
             "{what} {name}: converged whole track {r}, window {w}: {rel:e}"

@@ -246,12 +246,13 @@ impl Default for Layout {
 }
 
 /// Track kept ahead of the first wheel by a moving window unless the job says otherwise, m
-/// (docs/model.md §7, "Moving window"): margins at which every summary column of the standard
-/// job (on 600 m and 800 m tracks), of the 8-car train and of a 2 km profile stays within 0.1 %
-/// of the whole track, and of the whole track made long enough for its own ends not to matter.
-/// Shorter margins move the unfiltered track accelerations past 0.1 % (VALIDATION.md §7 has
-/// the figures for each margin).
-pub const WINDOW_AHEAD_M: f64 = 240.0;
+/// (docs/model.md §7, "Moving window"): the shortest, in steps of 20 m with 160 m behind, at
+/// which every summary column of the standard job (on 600 m and 800 m tracks), of the 8-car
+/// train, of a 2 km profile and of that profile with a CA void or a subgrade stiffness step
+/// stays within 0.1 % of the whole track, and of the whole track made long enough for its own
+/// ends not to matter. With 240 m the step's unfiltered mid-span base acceleration is 1.0e-3
+/// off (VALIDATION.md §7 has the figures for each margin).
+pub const WINDOW_AHEAD_M: f64 = 260.0;
 
 /// Track kept behind the last wheel by a moving window unless the job says otherwise, m (at
 /// least the wheel's start, `layout.rear_wheel_start_m`; see [`WINDOW_AHEAD_M`]).
