@@ -35,10 +35,11 @@ pub fn energy(sys: &CoupledSystem, s: &State) -> f64 {
     e
 }
 
-/// The power of the contacts' explicit time dependence, `Σ_j P_j ∂δ_j/∂t`.
-pub fn power(sys: &CoupledSystem, s: &State) -> f64 {
+/// The power of the contacts' explicit time dependence, `Σ_j P_j ∂δ_j/∂t`, and the leading
+/// wheel's share of it through its own deviation, `−P_1 V r_1′`.
+fn power(sys: &CoupledSystem, s: &State) -> (f64, f64) {
     let v = sys.speed_m_per_s();
-    let mut p = 0.0;
+    let (mut p, mut leading_wheel) = (0.0, 0.0);
     for j in 0..sys.n_couplings() {
         let xj = sys.wheel_x(j, s.t);
         let rp = sys.track().rail_point(xj).unwrap();
@@ -48,8 +49,11 @@ pub fn power(sys: &CoupledSystem, s: &State) -> f64 {
         let slope_eta = sys.profile_at(xj).1;
         let slope_wheel = sys.wheel_deviation(j, s.t).1;
         p -= s.coupling_force[j] * v * (slope_rail + slope_eta + slope_wheel);
+        if j == 0 {
+            leading_wheel = -s.coupling_force[0] * v * slope_wheel;
+        }
     }
-    p
+    (p, leading_wheel)
 }
 
 /// What a run of [`balance`] measured, J.
@@ -75,8 +79,7 @@ struct Balance<'a> {
 impl Recorder for Balance<'_> {
     fn record(&mut self, step: usize, s: &StateView<'_>) {
         let s = &s.to_state();
-        let p = power(self.sys, s);
-        let pw = -s.coupling_force[0] * self.sys.speed_m_per_s() * self.sys.wheel_deviation(0, s.t).1;
+        let (p, pw) = power(self.sys, s);
         if step == 0 {
             self.e0 = energy(self.sys, s);
         } else {
