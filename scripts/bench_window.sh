@@ -11,7 +11,9 @@
 #  3. window runs of 500 m, 1 km and 2 km of that profile: time per metre run (it must be
 #     constant within 20 %; the faster of two runs each);
 #  4. the 2 km profile with local changes (docs/model.md §7, "Defects"): a 1.3 m CA void at
-#     1000 m, and a subgrade stiffness step (half the K30 from 1000 m on): the window's time loop
+#     1000 m, a subgrade stiffness step (half the K30 from 1000 m on), and a change of mesh
+#     (CRTS I unit slabs from 1000.35 m to 1100.99 m, CRTS II around: docs/model.md §7,
+#     "Segments of different meshes"): the window's time loop
 #     per step against the defect-free window's (target within 1.25x; runs alternate defect-free
 #     and with defects, the faster of two each), and, without --quick, every summary column
 #     against the same job on the whole track, and (the converged reference, free of the whole
@@ -134,29 +136,42 @@ CHANGES = {
     "void": [{"kind": "ca_mortar", "start_m": 1000.0, "length_m": 1.3, "factor": 0.0}],
     "step": [{"kind": "subgrade", "start_m": 1000.0, "length_m": 999.4, "factor": 0.5}],
 }
-def with_defects(defects, window):
-    return dict(prof, track={"preset": "crts2", "defects": defects},
+# The mesh change: 20 CRTS I slabs (100.64 m) between CRTS II, both boundaries on whole
+# periods of either side.
+SLABS = [("crts2", 0.0), ("crts1", 1000.35), ("crts2", 1100.99)]
+NAMES = list(CHANGES) + ["slabs"]
+
+def change_track(name, x0, length_m):
+    """The track of change `name` on a track of `length_m` whose positions are `x0` less."""
+    if name == "slabs":
+        return {"segments": [{"start_m": max(x - x0, 0.0), "track": t} for t, x in SLABS]}
+    defects = [dict(d, start_m=d["start_m"] - x0,
+                    length_m=min(d["length_m"], length_m - (d["start_m"] - x0))) for d in CHANGES[name]]
+    return {"preset": "crts2", "defects": defects}
+
+def with_change(name, window):
+    return dict(prof, track=change_track(name, 0.0, 1999.4),
                 layout={"track_length_m": 2000, "window": window})
 best = {"none": runs[2000]} if 2000 in runs else {}
 for rep in range(2):
-    for name, defects in CHANGES.items():
+    for name in NAMES:
         # Alternating: the defect-free window, then the one with the change.
         s, t = run(dict(prof, layout={"track_length_m": 2000, "window": {}}), "win2000")
         if "none" not in best or s["time_loop_s"] < best["none"][0]["time_loop_s"]:
             best["none"] = (s, t)
-        s, t = run(with_defects(defects, {}), f"win2000_{name}")
+        s, t = run(with_change(name, {}), f"win2000_{name}")
         if name not in best or s["time_loop_s"] < best[name][0]["time_loop_s"]:
             best[name] = (s, t)
 print("== the 2 km profile in the window with local changes: time loop per step")
 base = best["none"][0]["time_loop_s"] / best["none"][0]["n_steps"]
 print(f"defect-free: {1e3 * base:.4f} ms/step ({best['none'][0]['n_dof']} DOFs)")
-for name in CHANGES:
+for name in NAMES:
     s = best[name][0]
     per = s["time_loop_s"] / s["n_steps"]
     print(f"{name}: {1e3 * per:.4f} ms/step, {per / base:.3f}x the defect-free window (target: within 1.25x)")
 if not QUICK:
-    for name, defects in CHANGES.items():
-        f, tf = run(with_defects(defects, "full"), f"full2000_{name}")
+    for name in NAMES:
+        f, tf = run(with_change(name, "full"), f"full2000_{name}")
         report(f"2 km profile with the {name}, whole track vs the default window", f, tf, *best[name])
     # The converged reference: the whole track's own ends reflect what reaches them (on the
     # soft side of the step, what the wheels feel in the last ~300 m of the run), so the window
@@ -164,15 +179,13 @@ if not QUICK:
     # with the same run (start and end margins 100.1 m longer) and the same sections, as in
     # part 1 (VALIDATION.md §7).
     cut_path = cut(os.path.join(TMP, "profile_2km.csv"), 100.1, 1799.2 + 5, "cut1799.csv")
-    for name, defects in CHANGES.items():
-        moved = [dict(d, start_m=d["start_m"] - 100.1,
-                      length_m=min(d["length_m"], 1799.2 - (d["start_m"] - 100.1))) for d in defects]
+    for name in NAMES:
         w, tw = run(dict(prof, irregularity={"profile_file": cut_path},
-                         track={"preset": "crts2", "defects": moved},
+                         track=change_track(name, 100.1, 1799.2),
                          layout={"track_length_m": 1799.21, "window": {}}), f"cut_{name}")
         sections = [{"name": "fastener", "x_m": w["observation_x_m"] + 100.1},
                     {"name": "midspan", "x_m": w["midspan_x_m"] + 100.1}]
-        f, tf = run(dict(prof, track={"preset": "crts2", "defects": defects},
+        f, tf = run(dict(prof, track=change_track(name, 0.0, 1999.4),
                          layout={"track_length_m": 1999.41, "rear_wheel_start_m": 120.1,
                                  "end_margin_m": 130.1, "window": "full"},
                          vibration={"sections": sections}), f"long_{name}")

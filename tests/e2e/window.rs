@@ -39,12 +39,9 @@ fn bad_window_settings_exit_2_naming_the_field() {
             vec!["layout.window", "\"full\" on a track with a pad scatter"],
         ),
         (
-            json!({"window": {"ahead_m": 20}, "track_length_m": 300}),
+            json!({"window": {"ahead_m": 400}, "track_length_m": 300}),
             json!({"segments": [{"start_m": 0, "track": "crts1"}, {"start_m": 100.64, "track": "crts2"}]}),
-            vec![
-                "layout.window",
-                "\"full\" on a track of segments whose fastener spacing or slab differ",
-            ],
+            vec!["layout.window", "shorter than the", "\"full\""],
         ),
         (
             json!({"window": {"ahead_m": 400}, "track_length_m": 300}),

@@ -84,6 +84,7 @@ impl Factorised {
                 mass: sys.mass().clone(),
                 damping: sys.damping().clone(),
                 stiffness: sys.stiffness().clone(),
+                block_partition: None,
             },
             effective: effective_matrix(sys, dt),
             effective_blocks: None,
@@ -292,8 +293,26 @@ impl<S: System + ?Sized> Stepper<S> for Newmark {
         let kept = self
             .factorised
             .get_or_insert_with(|| Box::new(Factorised::of(sys, dt)));
-        let changed = ChangedRows::between(&kept.matrices, &matrices);
         self.changed = true;
+        if let Some(sizes) = matrices.block_partition.as_deref() {
+            if self.ops.partition_differs(sizes) {
+                // Another partition: every block copy and factor anew, every column stale.
+                let (m, c, k) = (&matrices.mass, &matrices.damping, &matrices.stiffness);
+                let ops = Operators::of_matrices(&matrices, sizes).map_err(refused)?;
+                kept.effective = effective_of(m, c, k, dt);
+                kept.effective_blocks = None;
+                self.keff = ops
+                    .factor(&kept.effective, "the effective matrix K + 2/dt C + 4/dt² M")
+                    .map_err(refused)?;
+                self.keff_band = None;
+                self.mass = ops.factor(m, "the mass matrix").map_err(refused)?;
+                self.columns.mark_stale(&(0..m.n()).collect::<Vec<_>>());
+                self.ops = ops;
+                kept.matrices = matrices;
+                return Ok(());
+            }
+        }
+        let changed = ChangedRows::between(&kept.matrices, &matrices);
         if changed.any.is_empty() {
             return Ok(());
         }

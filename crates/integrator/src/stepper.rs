@@ -168,6 +168,26 @@ impl Operators {
     }
 
     /// The block copies when `sys` gives a partition (checked against M, C and K), else `Band`.
+    /// True when these are block operators of another partition than `sizes`.
+    pub(crate) fn partition_differs(&self, sizes: &[usize]) -> bool {
+        match self {
+            Operators::Band | Operators::OwnBand(_) => false,
+            Operators::Block(b) => b.mass.block_sizes() != sizes,
+        }
+    }
+
+    /// Block operators of `m` for the partition `sizes`.
+    pub(crate) fn of_matrices(
+        m: &crate::system::Matrices,
+        sizes: &[usize],
+    ) -> Result<Operators, IntegratorError> {
+        Ok(Operators::Block(Box::new(BlockMatrices {
+            mass: BlockTri::from_band_named(&m.mass, sizes, "the mass matrix")?,
+            damping: BlockTri::from_band_named(&m.damping, sizes, "the damping matrix")?,
+            stiffness: BlockTri::from_band_named(&m.stiffness, sizes, "the stiffness matrix")?,
+        })))
+    }
+
     pub(crate) fn new<S: System + ?Sized>(sys: &S) -> Result<Operators, IntegratorError> {
         let Some(sizes) = sys.block_partition() else {
             return Ok(Operators::Band);

@@ -59,11 +59,13 @@ pub const AT_REST: usize = usize::MAX;
 /// A system whose mesh moves with its load (a computational window that jumps forward by whole
 /// periods of a periodic structure, say) describes the jump by such a map; the integrator only
 /// moves values. Every `source[i]` is `≥ i` (or [`AT_REST`]): values move towards lower indices,
-/// so the map is applied in place, in increasing `i`, without scratch.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// so the map is applied in place, in increasing `i`, without scratch. The map is borrowed when
+/// every jump is the same (a periodic structure) and owned when the system makes it for the jump
+/// at hand (a mesh whose layout changes along the structure).
+#[derive(Debug, Clone, PartialEq)]
 pub struct DofShift<'a> {
     /// For every DOF `i`, the DOF whose value it takes, `≥ i`, or [`AT_REST`].
-    pub source: &'a [usize],
+    pub source: std::borrow::Cow<'a, [usize]>,
     /// How many times the map is applied in a row (0: no shift).
     pub times: usize,
 }
@@ -90,6 +92,11 @@ pub struct Matrices {
     pub damping: SymBand,
     /// The stiffness matrix K.
     pub stiffness: SymBand,
+    /// The block partition these matrices are block tridiagonal for, when it is not the one
+    /// the stepper was built with ([`System::block_partition`]): a mesh whose stations move
+    /// through the numbering from one shift to the next. `None` keeps the stepper's. Ignored
+    /// by a stepper built without a partition (band kernels).
+    pub block_partition: Option<Vec<usize>>,
 }
 
 /// A second-order system `M ẍ + C ẋ + K x = f(t) − Σ_j P_j(g_j) b_j(t)`, with

@@ -64,6 +64,7 @@ fn matrices(sys: &TestSystem) -> Matrices {
         mass: sys.m.clone(),
         damping: sys.c.clone(),
         stiffness: sys.k.clone(),
+        block_partition: sys.partition.clone(),
     }
 }
 
@@ -77,14 +78,25 @@ fn bits(s: &State) -> Vec<u64> {
 /// the largest difference of the third's displacements from the first's, relative to the
 /// largest displacement (the changes must matter).
 fn run(wheel: bool, steps: usize) -> (bool, f64) {
+    run_partitions(wheel, steps, false)
+}
+
+/// [`run`], with the changed matrices of the second and fourth phases handed with another
+/// block partition (neighbouring blocks merged pairwise) when `repartition`.
+fn run_partitions(wheel: bool, steps: usize, repartition: bool) -> (bool, f64) {
     let dt = 1e-4;
     let (sys0, rail) = base(wheel);
-    let phases = [
+    let mut phases = [
         sys0.clone(),
         changed(&sys0, &rail, 14..17, 0.3, 1.0),
         changed(&sys0, &rail, 40..44, 0.5, 1.0),
         changed(&sys0, &rail, 40..44, 0.5, 1.6),
     ];
+    if repartition {
+        for p in [1, 3] {
+            phases[p].partition = phases[p].partition.as_deref().map(common::merge_pairs);
+        }
+    }
     let mut kept = newmark(&phases[0], dt);
     let mut unchanged = kept.clone();
     let mut s = State::for_system(&phases[0]);
@@ -131,6 +143,17 @@ fn with_a_wheel_over_the_changes_the_kept_columns_give_the_new_stepper_bit_for_b
     // 40–43), so they are kept, and are the new stepper's: on the rows of a change they are
     // zero (truncated), so the change leaves their stored entries as they are.
     let (identical, effect) = run(true, 300);
+    assert!(identical);
+    assert!(effect > 1e-6, "the changes move x by {effect:.3e} only");
+}
+
+#[test]
+fn with_another_block_partition_the_changed_stepper_is_a_new_one_bit_for_bit() {
+    // A moving mesh whose stations move through the numbering hands its matrices with their
+    // own partition (Matrices::block_partition): the stepper rebuilds its block copies and
+    // factors for it, and steps as a stepper built anew with that partition, with the wheel
+    // rolling over the changes; back to the first partition likewise.
+    let (identical, effect) = run_partitions(true, 300, true);
     assert!(identical);
     assert!(effect > 1e-6, "the changes move x by {effect:.3e} only");
 }

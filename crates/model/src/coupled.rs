@@ -10,12 +10,16 @@
 //! `δ_j = z_wj − w_r(x_j) − η(x_j) − r_j(V t)` with `x_j(t) = x_j0 + V t` and `r_j` the wheel's
 //! out-of-roundness after `V t` of rolling (crate::wheel, docs/model.md §13; none by default).
 
+use std::borrow::Cow;
+
 use railsweep_integrator::{DofShift, Gap, Matrices, SymBand, System};
 
 use crate::contact::HertzContact;
 use crate::error::ModelError;
 use crate::irregularity::RampedProfile;
 use crate::params::{ContactKind, VehicleParams};
+use crate::track::segments::share_one_mesh;
+use crate::track::Segment;
 use crate::track::Track;
 use crate::train::Train;
 use crate::vehicle::{VehicleMatrices, N_VEHICLE_DOF, WHEELSET_Z};
@@ -232,11 +236,34 @@ fn global_matrices(vms: &[VehicleMatrices], track: &Track, window: Option<&Windo
             damping.add(o + dof, o + dof, c);
         }
     }
-    Matrices {
+    let mut m = Matrices {
         mass: global_band(&pick(|m| &m.mass), track.mass()),
         damping,
         stiffness: global_band(&pick(|m| &m.stiffness), track.stiffness()),
+        block_partition: None,
+    };
+    if let Some(sl) = window.and_then(|w| w.map.slices.as_ref()) {
+        // Over segments of different meshes every stretch is solved in one system of the
+        // largest stretch's order and bandwidth (crate::window::slices); the DOFs beyond this
+        // stretch are idle: decoupled, unit mass and stiffness, no damping, at rest.
+        let o = N_VEHICLE_DOF * vms.len();
+        let n = o + sl.n_dof_max;
+        let pad = |b: &SymBand, idle: f64| {
+            let mut out = SymBand::zeros(n, b.kd().max(sl.kd_max));
+            out.add_block_at(0, b);
+            for i in b.n()..n {
+                out.add(i, i, idle);
+            }
+            out
+        };
+        m = Matrices {
+            mass: pad(&m.mass, 1.0),
+            damping: pad(&m.damping, 0.0),
+            stiffness: pad(&m.stiffness, 1.0),
+            block_partition: None,
+        };
     }
+    m
 }
 
 impl CoupledSystem {
@@ -306,12 +333,31 @@ impl CoupledSystem {
         profile: RampedProfile,
     ) -> Result<Self, ModelError> {
         let (last, wheelbase) = wheel_span(wheel_start_m);
-        let n = window_periods(margins, last, wheelbase, track.params().period_m());
         let first = last + wheelbase;
         let clearance = track.length_m() - (first + speed_m_per_s * t_end_s);
         let first_track_dof = N_VEHICLE_DOF * train.n_cars();
-        let (window, solved) =
-            Window::new(track, margins, n, last, clearance, speed_m_per_s, first_track_dof)?;
+        let segments: Vec<Segment> = track
+            .segments()
+            .iter()
+            .map(|s| Segment {
+                start_m: s.start_m,
+                track: s.params.clone(),
+            })
+            .collect();
+        let (window, solved) = if share_one_mesh(&segments) {
+            let n = window_periods(margins, last, wheelbase, track.params().period_m());
+            Window::new(track, margins, n, last, clearance, speed_m_per_s, first_track_dof)?
+        } else {
+            Window::over_segments(
+                track,
+                margins,
+                last,
+                wheelbase,
+                clearance,
+                speed_m_per_s,
+                first_track_dof,
+            )?
+        };
         Self::build(
             train,
             solved,
@@ -567,19 +613,107 @@ impl CoupledSystem {
 
     /// Rail deflection under wheel `j` at time `t` for the global state `x`.
     pub fn rail_deflection_under_wheel(&self, j: usize, t: f64, x: &[f64]) -> f64 {
-        let rp = self.rail_point_clamped(self.window_x(self.wheel_x(j, t), t));
+        let rp = self.rail_point_at(self.wheel_x(j, t), t);
         let o = self.track_offset();
         (0..4).map(|i| rp.n[i] * x[o + rp.dofs[i]]).sum()
     }
 
-    fn rail_point_clamped(&self, x: f64) -> crate::track::RailPoint {
+    /// The rail element under absolute position `x` at time `t`, its DOFs those of the solved
+    /// track. In a window over segments of different meshes (crate::window::slices) the
+    /// element is the whole track's, its DOFs moved back by the window's offset: the window's
+    /// own mesh changes from jump to jump, the whole track's does not.
+    fn rail_point_at(&self, x: f64, t: f64) -> crate::track::RailPoint {
         // The constructor checked that every wheel stays on the track for the whole run; a
         // query beyond it (a recorder after the last step) is held at the track end.
-        let l = self.track.length_m();
-        self.track
-            .rail_point(x.clamp(0.0, l))
-            .expect("a clamped position lies on the track")
+        let clamped = |track: &Track, x: f64| {
+            track
+                .rail_point(x.clamp(0.0, track.length_m()))
+                .expect("a clamped position lies on the track")
+        };
+        match &self.window {
+            Some(w) if w.map.slices.is_some() => {
+                let mut rp = clamped(&w.geometry, x);
+                let offset = w.map.dof_offset(w.map.jumps(t));
+                for d in &mut rp.dofs {
+                    *d -= offset;
+                }
+                rp
+            }
+            _ => clamped(&self.track, self.window_x(x, t)),
+        }
     }
+}
+
+impl CoupledSystem {
+    /// [`System::coupling_dofs`] in a window over segments of different meshes: for every
+    /// jump `k`, the rail DOFs of the whole track's elements that a wheel crosses while the
+    /// window is there (the last wheel from `X₀(k) + b`, or its start, to `X₀(k + 1) + b`,
+    /// within the run), moved back by that jump's offset.
+    fn coupling_dofs_over_segments(&self, w: &Window) -> Vec<usize> {
+        let sl = w.map.slices.as_ref().expect("a window over segments");
+        let (last, wheelbase) = wheel_span(&self.wheel_start_m);
+        let last_end = last + self.speed_m_per_s * self.t_end_s;
+        let o = self.track_offset();
+        let mut dofs: Vec<usize> = (0..self.n_cars())
+            .flat_map(|k| WHEELSET_Z.map(|w| N_VEHICLE_DOF * k + w))
+            .collect();
+        let g = &w.geometry;
+        let stations = g.stations_x();
+        let n_st = stations.len();
+        for k in 0..=sl.max_jumps() {
+            // The last wheel is at its start before the first jump, past `X₀(k) + b` after.
+            let lo = if k == 0 {
+                last
+            } else {
+                (sl.start_m[k] + w.map.behind_m).max(last)
+            };
+            let hi = sl
+                .start_m
+                .get(k + 1)
+                .map_or(last_end, |&x| (x + w.map.behind_m).min(last_end))
+                + wheelbase;
+            if hi < lo {
+                continue;
+            }
+            let first = stations.partition_point(|&x| x < lo).saturating_sub(1);
+            for s in first..n_st {
+                let left = stations[s.saturating_sub(1)];
+                if left > hi {
+                    break;
+                }
+                let d = g.station_dofs(s);
+                for dof in [d.rail_w, d.rail_theta] {
+                    if let Some(local) = dof.checked_sub(sl.dof_offset[k]) {
+                        dofs.push(o + local);
+                    }
+                }
+            }
+        }
+        dofs.sort_unstable();
+        dofs.dedup();
+        dofs
+    }
+}
+
+/// The block partition of `n_cars` cars on `track` ([`System::block_partition`]), with the idle
+/// DOFs of a window over segments of different meshes in blocks of 6 after the track's.
+fn block_partition_of(n_cars: usize, track: &Track, window: Option<&Window>) -> Vec<usize> {
+    let mut sizes = vec![N_VEHICLE_DOF; n_cars];
+    sizes.extend((0..track.n_stations()).map(|s| {
+        if track.station_dofs(s).slab_right_w.is_some() {
+            8
+        } else {
+            6
+        }
+    }));
+    if let Some(sl) = window.and_then(|w| w.map.slices.as_ref()) {
+        let idle = sl.n_dof_max - track.n_dof();
+        sizes.extend(std::iter::repeat_n(6, idle / 6));
+        if !idle.is_multiple_of(6) {
+            sizes.push(idle % 6);
+        }
+    }
+    sizes
 }
 
 /// The last wheel's start position and the span from the last to the first wheel.
@@ -634,8 +768,7 @@ impl System for CoupledSystem {
     }
 
     fn gap(&self, j: usize, t: f64) -> Gap {
-        let xj = self.wheel_x(j, t);
-        let rp = self.rail_point_clamped(self.window_x(xj, t));
+        let rp = self.rail_point_at(self.wheel_x(j, t), t);
         let o = self.track_offset();
         let mut gap = Gap {
             len: 5,
@@ -657,6 +790,9 @@ impl System for CoupledSystem {
     }
 
     fn coupling_dofs(&self) -> Vec<usize> {
+        if let Some(w) = self.window.as_ref().filter(|w| w.map.slices.is_some()) {
+            return self.coupling_dofs_over_segments(w);
+        }
         // The rail DOFs of every element a wheel crosses between t = 0 and the end of the run
         // (in window positions, crate::window: from the last wheel's start to the farthest the
         // first wheel gets ahead of the window's start).
@@ -695,26 +831,32 @@ impl System for CoupledSystem {
     /// Each car as one block, then one block per track station (6 DOFs, 8 at a unit-slab
     /// joint): the DOFs are numbered station by station and elements couple only neighbouring
     /// stations, so M, C and K are block tridiagonal for it (the integrator checks; the cars'
-    /// blocks couple to nothing).
+    /// blocks couple to nothing). In a window over segments of different meshes, the idle DOFs
+    /// beyond the stretch follow in blocks of 6 (crate::window::slices).
     fn block_partition(&self) -> Option<Vec<usize>> {
-        let mut sizes = vec![N_VEHICLE_DOF; self.n_cars()];
-        sizes.extend((0..self.track.n_stations()).map(|s| {
-            if self.track.station_dofs(s).slab_right_w.is_some() {
-                8
-            } else {
-                6
-            }
-        }));
-        Some(sizes)
+        Some(block_partition_of(
+            self.n_cars(),
+            &self.track,
+            self.window.as_ref(),
+        ))
     }
 
     /// A jump of the moving window (crate::window) when the step to `t_next` needs one.
     fn dof_shift(&self, t: f64, t_next: f64) -> Option<DofShift<'_>> {
         let w = self.window.as_ref()?;
         let (k0, k1) = (w.map.jumps(t), w.map.jumps(t_next));
-        (k1 > k0).then_some(DofShift {
-            source: &w.jump_source,
-            times: k1 - k0,
+        if k1 <= k0 {
+            return None;
+        }
+        Some(match w.jump_between(k0, k1) {
+            Some(table) => DofShift {
+                source: Cow::Owned(table),
+                times: 1,
+            },
+            None => DofShift {
+                source: Cow::Borrowed(&w.jump_source),
+                times: k1 - k0,
+            },
         })
     }
 
@@ -738,7 +880,12 @@ impl System for CoupledSystem {
             .stretch(k1)
             .expect("the stretch of a valid track with its defects and segments cut to it is valid");
         let vms: Vec<VehicleMatrices> = self.train.cars().iter().map(VehicleMatrices::new).collect();
-        Some(global_matrices(&vms, &track, Some(w)))
+        let mut m = global_matrices(&vms, &track, Some(w));
+        // Over segments of different meshes the stations move through the numbering.
+        if w.map.slices.is_some() {
+            m.block_partition = Some(block_partition_of(self.n_cars(), &track, Some(w)));
+        }
+        Some(m)
     }
 
     fn changes_matrices(&self) -> bool {

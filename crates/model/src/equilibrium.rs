@@ -55,8 +55,10 @@ pub fn static_equilibrium(sys: &CoupledSystem) -> Result<StaticState, ModelError
         detail: e.to_string(),
     })?;
     chol.solve_in_place(&mut u);
-    let mut x = vec![0.0; o + track.n_dof()];
-    x[o..].copy_from_slice(&u);
+    // A window over segments of different meshes solves more DOFs than its first stretch
+    // holds: the idle ones rest (crate::window::slices).
+    let mut x = vec![0.0; sys.n_dof()];
+    x[o..o + track.n_dof()].copy_from_slice(&u);
     // 2. Wheelsets on the rail with the static compression; 3. the sprung masses of each car on
     // its suspension.
     for k in 0..train.n_cars() {

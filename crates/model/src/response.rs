@@ -98,7 +98,7 @@ channels! {
 pub const N_CHANNELS: usize = CHANNELS.len();
 
 /// Evaluates the channels of one coupled system.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ResponseChannels {
     rail_w: usize,
     slab_w: usize,
@@ -152,7 +152,7 @@ impl ResponseChannels {
             half_base_width_m: sec.half_base_width_m,
             subgrade_thickness_m: p.subgrade.thickness_m,
             observation_x_m: x_obs,
-            window: sys.window().copied(),
+            window: sys.window().cloned(),
         }
     }
 
@@ -228,7 +228,7 @@ pub const FILTERED_ACCELERATIONS: [usize; 6] = [
 ];
 
 /// A probe of the channels in [`FILTERED_ACCELERATIONS`], in that order.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct AccelerationProbe(pub ResponseChannels);
 
 impl railsweep_integrator::Probe for AccelerationProbe {

@@ -61,7 +61,7 @@ fn a_jump_moves_the_whole_track_state_one_period_on() {
     for (track, n) in [("crts2", 200), ("crts1", 26)] {
         let (full, win) = pair(track, n);
         let st = static_equilibrium(&full).unwrap();
-        let map = *win.window().unwrap();
+        let map = win.window().unwrap().clone();
         let n_win = win.n_dof();
         for k in [0, 3] {
             let (t0, t1) = (time_of_jumps(&win, k), time_of_jumps(&win, k + 1));
@@ -129,7 +129,7 @@ fn the_window_starts_from_the_whole_track_static_equilibrium() {
             static_equilibrium(&full).unwrap(),
             static_equilibrium(&win).unwrap(),
         );
-        let map = *win.window().unwrap();
+        let map = win.window().unwrap().clone();
         let mut worst = 0.0f64;
         for (g, x) in sf.x.iter().enumerate() {
             if let Some(l) = map.local_dof(g, 0.0) {
@@ -209,7 +209,7 @@ fn check_stretches(
 ) -> (usize, usize) {
     let (full_u, win_u) = pair_with(Vec::new());
     assert!(win.changes_matrices() && !full.changes_matrices() && !win_u.changes_matrices());
-    let map = *win.window().unwrap();
+    let map = win.window().unwrap().clone();
     let n_win = win.n_dof();
     let interior = map.first_track_dof + map.first_station_dofs..n_win - map.last_station_dofs;
     let kd = win.stiffness().kd();
@@ -321,6 +321,141 @@ fn over_segments_of_one_mesh_the_window_takes_the_whole_track_matrices_of_the_st
         // A boundary on a window's end is not inside it (the boundaries lie on the period grid).
         [100.1, 150.15].iter().any(|&x| lo + 1e-6 < x && x < hi - 1e-6)
     });
+    assert!(
+        changed > 10 && unchanged > 10,
+        "{changed} jumps over boundaries, {unchanged} without"
+    );
+}
+
+/// A time at which the window over segments of different meshes has jumped `k` times (half
+/// way to its next jump).
+fn time_of_slice(sys: &CoupledSystem, k: usize) -> f64 {
+    let m = sys.window().unwrap();
+    let s = m.slices.as_ref().unwrap();
+    let next = s.start_m.get(k + 1).copied().unwrap_or(s.start_m[k] + 0.2);
+    let t = (m.behind_m + 0.5 * (s.start_m[k] + next) - m.last_wheel_start_m) / m.speed_m_per_s;
+    assert_eq!(m.jumps(t), k);
+    t
+}
+
+#[test]
+fn over_segments_of_different_meshes_a_jump_moves_the_whole_track_state_and_takes_the_stretch_matrices() {
+    // CRTS II, CRTS I unit slabs from 65 m (8 slabs of 5.032 m), CRTS II again from 105.256 m
+    // to 259.956 m (docs/model.md §7, "Segments of different meshes"). At every jump k → k + 1:
+    // - the whole track's static state read into the window after k jumps (window DOF l holds
+    //   whole-track DOF l + offset(k), away from the window's two end stations), shifted by the
+    //   jump's map, is the state read after k + 1 jumps, bit for bit; the DOFs the jump starts at
+    //   rest are the new front stretch, where the whole track's values are below 1e-15 m, and the
+    //   idle DOFs beyond the stretch;
+    // - the window's K and M after the jump equal the whole track's over the stretch it covers,
+    //   and its C between the absorbing layers, to the rounding of the positions (1e-9 of the
+    //   largest entry), and its idle DOFs are decoupled with unit mass and stiffness; a jump
+    //   inside one segment keeps the matrices (None).
+    use railsweep_integrator::AT_REST;
+    use railsweep_model::track::Segment;
+    let segments = [
+        Segment {
+            start_m: 0.0,
+            track: presets::crts2(),
+        },
+        Segment {
+            start_m: 65.0,
+            track: presets::crts1(),
+        },
+        Segment {
+            start_m: 105.256,
+            track: presets::crts2(),
+        },
+    ];
+    let (full, win) = pair_on(&|_| Track::new_segmented(&segments, &[], 4, 259.956, 0).unwrap());
+    let st = static_equilibrium(&full).unwrap();
+    let map = win.window().unwrap().clone();
+    let sl = map
+        .slices
+        .clone()
+        .expect("a window over segments of different meshes");
+    let (o, n) = (map.first_track_dof, win.n_dof());
+    assert_eq!(n, o + sl.n_dof_max);
+    assert!(
+        sl.n_dof.iter().any(|&d| d < sl.n_dof_max),
+        "the stretches differ in size"
+    );
+    // Window DOFs read as the whole track's: 8 DOFs in from either end of the stretch.
+    let read = |k: usize| {
+        let mut v = vec![f64::NAN; n];
+        v[..o].fill(0.0);
+        for l in 8..sl.n_dof[k] - 8 {
+            v[o + l] = st.x[o + l + sl.dof_offset[k]];
+        }
+        v
+    };
+    let max_abs = |b: &railsweep_integrator::SymBand| b.data().iter().fold(0.0f64, |a, &v| a.max(v.abs()));
+    let (k_scale, c_scale, m_scale) = (
+        max_abs(full.stiffness()),
+        max_abs(full.damping()),
+        max_abs(full.mass()),
+    );
+    let kd = win.stiffness().kd();
+    let (mut changed, mut unchanged, mut compared) = (0, 0, 0);
+    for k in 0..sl.max_jumps() {
+        let (t0, t1) = (time_of_slice(&win, k), time_of_slice(&win, k + 1));
+        let shift = win.dof_shift(t0, t1).expect("one jump");
+        let mut shifted = read(k);
+        for (i, &s) in shift.source.iter().enumerate() {
+            assert!(s == AT_REST || s >= i, "k = {k}: DOF {i} from {s}");
+        }
+        shift.apply(&mut shifted);
+        let want = read(k + 1);
+        for i in o..n {
+            if shift.source[i] == AT_REST {
+                assert_eq!(shifted[i], 0.0, "k = {k}: DOF {i} not at rest");
+                if !want[i].is_nan() {
+                    assert!(
+                        want[i].abs() < 1e-15,
+                        "k = {k}: DOF {i} at rest, whole track {}",
+                        want[i]
+                    );
+                }
+            } else if !want[i].is_nan() && !shifted[i].is_nan() {
+                assert_eq!(shifted[i].to_bits(), want[i].to_bits(), "k = {k}: DOF {i}");
+                compared += 1;
+            }
+        }
+        let Some(m) = win.matrices_after_shift(t0, t1) else {
+            unchanged += 1;
+            continue;
+        };
+        changed += 1;
+        assert!(m.block_partition.is_some(), "k = {k}: no partition");
+        let d = sl.dof_offset[k + 1];
+        let (lo, hi) = (o + 8, o + sl.n_dof[k + 1] - 8);
+        let (clo, chi) = (o + sl.clean[k + 1].0, o + sl.clean[k + 1].1);
+        for i in lo..hi {
+            for j in i.saturating_sub(kd).max(lo)..=i {
+                let near = |a: f64, b: f64, s: f64| (a - b).abs() <= 1e-9 * s;
+                let (a, b) = (m.stiffness.get(i, j), full.stiffness().get(i + d, j + d));
+                assert!(near(a, b, k_scale), "k = {k}: K({i}, {j}) {a} against {b}");
+                let (a, b) = (m.mass.get(i, j), full.mass().get(i + d, j + d));
+                assert!(near(a, b, m_scale), "k = {k}: M({i}, {j}) {a} against {b}");
+                if (clo..chi).contains(&i) && (clo..chi).contains(&j) {
+                    let (a, b) = (m.damping.get(i, j), full.damping().get(i + d, j + d));
+                    assert!(near(a, b, c_scale), "k = {k}: C({i}, {j}) {a} against {b}");
+                }
+            }
+        }
+        for i in o + sl.n_dof[k + 1]..n {
+            assert_eq!(
+                (m.mass.get(i, i), m.stiffness.get(i, i)),
+                (1.0, 1.0),
+                "idle DOF {i}"
+            );
+            for j in i.saturating_sub(kd)..i {
+                assert_eq!(m.stiffness.get(i, j), 0.0, "idle DOF {i} coupled to {j}");
+                assert_eq!(m.mass.get(i, j), 0.0, "idle DOF {i} coupled to {j}");
+            }
+        }
+    }
+    assert!(compared > 1000, "{compared} DOFs compared");
     assert!(
         changed > 10 && unchanged > 10,
         "{changed} jumps over boundaries, {unchanged} without"

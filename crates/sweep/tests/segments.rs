@@ -6,6 +6,7 @@
 
 use std::path::Path;
 
+use railsweep_integrator::System as _;
 use railsweep_sweep::job::prepare::prepare;
 use railsweep_sweep::job::resolve::{canonical_job, typed};
 use railsweep_sweep::job::runner::run_job;
@@ -132,7 +133,7 @@ fn a_mortar_step_as_segments_equals_the_step_as_a_defect() {
 }
 
 #[test]
-fn a_crts1_to_crts2_job_runs_on_the_whole_track_with_the_pitch_channel() {
+fn a_crts1_to_crts2_job_runs_with_the_pitch_channel_and_rides_in_a_window() {
     let spec = job(
         json!({"segments": [{"start_m": 0, "track": "crts1"}, {"start_m": 65.416, "track": {"preset": "crts2"}}]}),
         json!({"layout": {"track_length_m": 130}, "output": {"history_stride": 1}}),
@@ -148,14 +149,22 @@ fn a_crts1_to_crts2_job_runs_on_the_whole_track_with_the_pitch_channel() {
         .column("carbody_pitch_acc_rads2")
         .expect("the pitch channel");
     assert!(pitch.iter().all(|v| v.is_finite()) && pitch.iter().any(|v| *v != 0.0));
-    // An explicit window over segments is refused naming the field.
+    // An explicit window rides over segments of different meshes, its stretch varying from
+    // jump to jump (docs/model.md §7, "Segments of different meshes"): the solved system is
+    // the largest stretch's, smaller than the whole track.
     let windowed = job(
         json!({"segments": [{"start_m": 0, "track": "crts1"}, {"start_m": 65.416, "track": "crts2"}]}),
         json!({"layout": {"track_length_m": 700, "window": {"behind_m": 160, "ahead_m": 240}}}),
     )
     .unwrap();
-    let err = prepare(&windowed).err().expect("refused").to_string();
-    assert!(err.contains("layout.window") && err.contains("segments"), "{err}");
+    let p = prepare(&windowed).unwrap();
+    let map = p.system.window().expect("a moving window");
+    let slices = map
+        .slices
+        .as_ref()
+        .expect("a window over segments of different meshes");
+    assert!(slices.n_dof.iter().any(|&n| n < slices.n_dof_max));
+    assert!(p.system.n_dof() < p.system.train().n_cars() * 10 + p.system.geometry().n_dof());
 }
 
 #[test]

@@ -127,25 +127,27 @@ fn job_on(profile: &Path, extra: f64, track: Value, window: Value) -> JobSpec {
 }
 
 #[test]
-fn over_a_void_and_a_segment_step_the_window_gives_the_converged_whole_track_peaks() {
+fn over_a_void_a_slab_change_and_a_segment_step_the_window_gives_the_converged_whole_track_peaks() {
     // docs/model.md §7, "Defects and segments": the window refactorises while a change is
-    // inside it. In one job, a 1.3 m CA void under the observation section (mid-track) and a
-    // subgrade stiffness step made as two segments (half the K30 from 399.75 m to the end of
-    // the track: inside the window from its arrival to the end of the run), in the default
-    // window against the converged whole track of the first test (100.1 m more track at both
-    // ends, the changes at the same absolute positions).
+    // inside it, and over segments of different meshes it takes each stretch's own mesh. In one
+    // job: CRTS I unit slabs from 260 m to 360.64 m (20 slabs) between CRTS II (segments of
+    // different meshes), a 1.3 m CA void under the observation section (mid-track, in the CRTS I
+    // stretch) and a subgrade stiffness step (half the K30 from 399.64 m to the end of the
+    // track: inside the window from its arrival to the end of the run), in the default window
+    // against the converged whole track of the first test (100.1 m more track at both ends, the
+    // changes at the same absolute positions).
     let (dir, short, long) = profiles("railsweep-window-defects");
     let extra = EXTRA_M;
-    // 615 bays of 0.65 m, then the subgrade's K30 halved (segments of one mesh), with a 1.3 m
-    // CA void in the first segment.
     let track = |x0: f64| {
         json!({"segments": [
             {"start_m": 0, "track": "crts2"},
-            {"start_m": 399.75 + x0, "track": {"preset": "crts2", "subgrade": {
+            {"start_m": 260.0 + x0, "track": "crts1"},
+            {"start_m": 360.64 + x0, "track": "crts2"},
+            {"start_m": 399.64 + x0, "track": {"preset": "crts2", "subgrade": {
                 "k30_n_per_m3": 0.95e8, "damping_ns_per_m2": 9.0e4, "thickness_m": 0.4}}}
         ], "defects": [{"kind": "ca_mortar", "start_m": 299.4 + x0, "length_m": 1.3, "factor": 0.0}]})
     };
-    let what = "void and step";
+    let what = "void, slab change and step";
     let win = run_job(&job_on(&short, 0.0, track(0.0), json!("auto")))
         .unwrap()
         .summary;
@@ -161,16 +163,22 @@ fn over_a_void_and_a_segment_step_the_window_gives_the_converged_whole_track_pea
     let full: std::collections::HashMap<_, _> = responses(&full).into_iter().collect();
     let mut compared = 0;
     for (name, w) in responses(&win) {
-        // A segment's section and far zone lie at its middle and away from its ends, which
-        // the longer track moves; the joint zone lies at the same absolute positions.
-        if name.starts_with("seg") && name != "seg1_joint_contact_force_max_kn" {
+        // The first and last segments' sections and far zones lie at their middles and away
+        // from their ends, which the longer track moves (the joint zone at the last one's start
+        // does not move); the middle segments lie at the same absolute positions; a segment's
+        // start and section positions are settings of the track.
+        let moved = name.starts_with("seg0_")
+            || (name.starts_with("seg3_") && name != "seg3_joint_contact_force_max_kn")
+            || (name.starts_with("seg") && (name.ends_with("_start_m") || name.ends_with("_x_m")));
+        if moved {
             continue;
         }
         let r = full[name];
         let rel = if r == w { 0.0 } else { (r - w).abs() / r.abs() };
         eprintln!("{what} {name}: converged whole track {r}, window {w}: {rel:e}");
-        // Measured at most 3.1e-4 (unfiltered track accelerations), as the defect-free
-        // window's 3.5e-4 in the first test: the change adds no error of its own.
+        // Measured at most 1.5e-4 (the unfiltered mid-span base acceleration) over 154
+        // columns, within the defect-free window's 3.5e-4 in the first test: the changes and
+        // the change of mesh add no error of their own.
         assert!(
             rel <= 1e-3,
             "{what} {name}: converged whole track {r}, window {w}: {rel:e}"

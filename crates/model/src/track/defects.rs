@@ -470,6 +470,63 @@ pub fn uses_seed(defects: &[Defect]) -> bool {
     defects.iter().any(|d| matches!(d, Defect::PadScatter { .. }))
 }
 
+/// `defects` of a whole track as seen from its stretch `[offset_m, offset_m + length_m]`, in
+/// the stretch's positions, whose fasteners are the whole track's
+/// `first_fastener .. first_fastener + n_fasteners`: every range moved back by `offset_m` and
+/// cut to the stretch (a range outside it is dropped), every rail pad index moved back by
+/// `first_fastener` (a pad outside the stretch is dropped). Pad scatters are kept as they are
+/// (a moving window, the one user, refuses them).
+pub fn cut_to(
+    defects: &[Defect],
+    offset_m: f64,
+    length_m: f64,
+    first_fastener: usize,
+    n_fasteners: usize,
+) -> Vec<Defect> {
+    let (offset, len) = (offset_m, length_m);
+    let cut = |start_m: f64, length_m: f64| {
+        let lo = (start_m - offset).max(0.0);
+        let hi = (start_m + length_m - offset).min(len);
+        (hi > lo).then_some((lo, hi - lo))
+    };
+    let (first, n_f) = (first_fastener, n_fasteners);
+    defects
+        .iter()
+        .filter_map(|d| match d {
+            Defect::Layer {
+                layer,
+                start_m,
+                length_m,
+                factor,
+                damping_factor,
+            } => cut(*start_m, *length_m).map(|(s, l)| Defect::Layer {
+                layer: *layer,
+                start_m: s,
+                length_m: l,
+                factor: *factor,
+                damping_factor: *damping_factor,
+            }),
+            Defect::RailPad {
+                fasteners,
+                factor,
+                damping_factor,
+            } => {
+                let inside: Vec<usize> = fasteners
+                    .iter()
+                    .filter(|&&f| (first..first + n_f).contains(&f))
+                    .map(|&f| f - first)
+                    .collect();
+                (!inside.is_empty()).then_some(Defect::RailPad {
+                    fasteners: inside,
+                    factor: *factor,
+                    damping_factor: *damping_factor,
+                })
+            }
+            Defect::PadScatter { cv } => Some(Defect::PadScatter { cv: *cv }),
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

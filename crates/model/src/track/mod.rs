@@ -73,6 +73,27 @@ pub const MAX_N_SUB: usize = 64;
 /// Largest accepted mesh, in DOFs (the three band matrices take ~290 bytes a DOF: ~1.2 GB).
 pub const MAX_DOFS: usize = 4_000_000;
 
+/// Fasteners per unit slab, `None` for a connected slab (whose mesh has no joints).
+fn fasteners_per_slab(params: &TrackParams) -> Option<usize> {
+    match params.slab.kind {
+        SlabKind::Unit => Some(params.slab.fasteners_per_slab as usize),
+        SlabKind::Connected => None,
+    }
+}
+
+/// The stations of a track and their DOFs, without its matrices ([`Track::layout_of`]).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct StationLayout {
+    /// Position of every station, m from the track's start.
+    pub stations_x: Vec<f64>,
+    /// The DOFs of every station.
+    pub station_dofs: Vec<StationDofs>,
+    /// Number of DOFs.
+    pub n_dof: usize,
+    /// Half-bandwidth of the matrices the track assembles.
+    pub kd: usize,
+}
+
 /// The DOF numbers of one station (see the module docs for the layout).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct StationDofs {
@@ -180,10 +201,7 @@ impl Track {
         } else {
             None
         };
-        let per_slab = match params.slab.kind {
-            SlabKind::Unit => Some(params.slab.fasteners_per_slab as usize),
-            SlabKind::Connected => None,
-        };
+        let per_slab = fasteners_per_slab(params);
         if let (Some(n), true) = (n_periods, p.0.is_empty()) {
             // Stations: n_f n_sub sub-grid points, the two ends, the joints (8 DOFs each).
             let n_fasteners = n.saturating_mul(per_slab.unwrap_or(1));
@@ -326,6 +344,38 @@ impl Track {
         Ok(Track::assemble_segments(params, resolved, defects, n_sub, seed))
     }
 
+    /// The stations and DOF numbering of the track that [`Track::new_segmented`] builds of
+    /// `segments` over `length_m` (one segment: [`Track::new`]), meshed alone and not
+    /// assembled: what a moving window needs to know of a stretch before it assembles it
+    /// (crate::window). `segments` must be those of a valid track cut to a stretch (each a
+    /// whole number of its periods); nothing is checked.
+    pub(crate) fn layout_of(segments: &[Segment], n_sub: usize, length_m: f64) -> StationLayout {
+        let mesh_segments: Vec<mesh::MeshSegment> = segments
+            .iter()
+            .enumerate()
+            .map(|(k, s)| {
+                let end_m = segments.get(k + 1).map_or(length_m, |n| n.start_m);
+                let per_slab = fasteners_per_slab(&s.track);
+                let n_periods = ((end_m - s.start_m) / s.track.period_m()).round() as usize;
+                mesh::MeshSegment {
+                    start_m: s.start_m,
+                    end_m,
+                    spacing_m: s.track.fastener_spacing_m,
+                    n_fasteners: n_periods * per_slab.unwrap_or(1),
+                    fasteners_per_slab: per_slab,
+                    joint_at_start: !segments::slab_continues(segments, k) && s.start_m > 0.0,
+                }
+            })
+            .collect();
+        let mesh = mesh::Mesh::new(&mesh_segments, n_sub);
+        StationLayout {
+            stations_x: mesh.stations_x,
+            station_dofs: mesh.station_dofs,
+            n_dof: mesh.n_dof,
+            kd: mesh.kd,
+        }
+    }
+
     /// Meshes and assembles validated segments.
     fn assemble_segments(
         params: TrackParams,
@@ -341,10 +391,7 @@ impl Track {
                 end_m: s.end_m,
                 spacing_m: s.params.fastener_spacing_m,
                 n_fasteners: s.n_fasteners,
-                fasteners_per_slab: match s.params.slab.kind {
-                    SlabKind::Unit => Some(s.params.slab.fasteners_per_slab as usize),
-                    SlabKind::Connected => None,
-                },
+                fasteners_per_slab: fasteners_per_slab(&s.params),
                 joint_at_start: !s.slab_continues && s.start_m > 0.0,
             })
             .collect();

@@ -94,7 +94,8 @@ fn mesh_line(plan: &Plan, id: u64) -> Result<String, CmdError> {
             let mesh = if p.system.window().is_some() {
                 format!("a moving window of {solved:.2} m over the {length:.2} m track")
             } else if p.system.geometry().is_segmented() {
-                // docs/model.md §7: segments of different meshes keep the whole track.
+                // Segments on the whole track: "full", a track the window would not be shorter
+                // than, or Zhai's method (docs/model.md §7).
                 let n = p.system.geometry().segments().len();
                 format!("the whole {length:.2} m track: {n} segments")
             } else {

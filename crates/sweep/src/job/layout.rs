@@ -61,12 +61,11 @@ pub fn track_length_m(spec: &JobSpec, measured: Option<&MeasuredProfile>) -> Res
 ///
 /// `full`: the whole track. A margins object: a window with those margins (unset:
 /// [`WINDOW_BEHIND_M`] behind, [`WINDOW_AHEAD_M`] ahead); the model refuses it on a track with
-/// a pad scatter, over segments that do not share one mesh, or when it would not be shorter
-/// than the track. `auto`: the default margins on a track of at least
+/// a pad scatter or when it would not be shorter than the track. `auto`: the default margins on a track of at least
 /// [`AUTO_WINDOW_MIN_TRACK_LENGTH_M`] whose window is shorter than the track and that the window
 /// can ride ([`crate::job::track_spec::TrackSpec::rides_in_a_window`]) under method newmark, the whole track otherwise.
-/// Local defects and segments of one mesh ride in the window, which refactorises while one is
-/// inside it (docs/model.md §7, "Defects and segments"); Zhai's method cannot rebuild its
+/// Local defects and segments ride in the window, which refactorises while one is inside it
+/// (docs/model.md §7, "Defects and segments"); Zhai's method cannot rebuild its
 /// operators at a jump, so with either it keeps the whole track.
 pub fn window_margins(spec: &JobSpec, length_m: f64, wheel_start_m: &[f64]) -> Option<WindowMargins> {
     let defaults = WindowMargins {
@@ -80,7 +79,9 @@ pub fn window_margins(spec: &JobSpec, length_m: f64, wheel_start_m: &[f64]) -> O
             ahead_m: ahead_m.unwrap_or(defaults.ahead_m),
         }),
         WindowSetting::Auto => {
-            let period = spec.track.first().period_m();
+            // Over segments of different meshes the window holds whole periods of each; the
+            // longest period bounds its length from above.
+            let period = spec.track.longest_period_m();
             let first = wheel_start_m.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             let last = wheel_start_m.iter().copied().fold(f64::INFINITY, f64::min);
             let n = window_periods(&defaults, last, first - last, period);

@@ -53,9 +53,9 @@ impl JobRecorders {
         // Half a step of slack so that window bounds that fall on step times are included.
         let (t_open, t_close) = (times.window_open_s - 0.5 * dt, times.window_close_s + 0.5 * dt);
         Ok(JobRecorders {
-            peaks: PeakRecorder::new(probe, t_open, t_close),
-            history: HistoryRecorder::new(probe, n_steps, spec.output.history_stride),
-            accelerations: HistoryRecorder::new(AccelerationProbe(probe), n_steps, 1),
+            peaks: PeakRecorder::new(probe.clone(), t_open, t_close),
+            history: HistoryRecorder::new(probe.clone(), n_steps, spec.output.history_stride),
+            accelerations: HistoryRecorder::new(AccelerationProbe(probe.clone()), n_steps, 1),
             losses: ContactLossCounter::new(t_open, t_close),
             full_rate: HistoryRecorder::new(vibration::probe(&sections, system), n_steps, 1),
             segments: SegmentRecorder::new(system, spec.speed_m_per_s(), t_open, t_close),

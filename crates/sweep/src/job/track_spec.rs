@@ -88,18 +88,21 @@ impl TrackSpec {
     }
 
     /// Whether a moving window can ride over this track (docs/model.md §7, "Defects and
-    /// segments"): no pad scatter (it changes every fastener) and, with segments, one mesh
-    /// for all of them ([`segments::share_one_mesh`]).
+    /// segments"): no pad scatter (it changes every fastener). Segments of one mesh and of
+    /// different meshes both ride.
     pub fn rides_in_a_window(&self) -> bool {
-        let scatter = self
+        !self
             .defects()
             .iter()
-            .any(|d| matches!(d, Defect::PadScatter { .. }));
-        let one_mesh = match self {
-            TrackSpec::Uniform(_) => true,
-            TrackSpec::Segmented(s) => segments::share_one_mesh(&s.segments),
-        };
-        !scatter && one_mesh
+            .any(|d| matches!(d, Defect::PadScatter { .. }))
+    }
+
+    /// The longest track period of its segments (the whole track's when uniform), m.
+    pub fn longest_period_m(&self) -> f64 {
+        match self {
+            TrackSpec::Uniform(p) => p.period_m(),
+            TrackSpec::Segmented(s) => s.segments.iter().map(|g| g.track.period_m()).fold(0.0, f64::max),
+        }
     }
 
     /// Whether the track has segments.

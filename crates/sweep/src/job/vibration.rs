@@ -107,7 +107,7 @@ pub fn probe(sections: &[Section], sys: &CoupledSystem) -> VibrationProbe {
         n_cars: sys.n_cars(),
         sections: sections.iter().map(|s| s.dofs).collect(),
         train_channels: sys.n_cars() > 1,
-        window: sys.window().copied(),
+        window: sys.window().cloned(),
     }
 }
 

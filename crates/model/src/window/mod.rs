@@ -25,13 +25,22 @@
 //! first, so its length is `n = ⌈(b + l_v + a) / P⌉ + 1` periods (`l_v` the wheelbase from
 //! first to last wheel; the extra period is the jump). Nothing here depends on the number of
 //! wheels: only the first and last wheel positions enter.
+//!
+//! Over segments whose meshes differ (CRTS I onto CRTS II) the stations do not repeat with one
+//! period; there the window is a stretch between period boundaries of the segments that varies
+//! from jump to jump ([`slices`], [`Window::over_segments`]).
+
+pub mod slices;
+
+use std::sync::Arc;
 
 use crate::error::ModelError;
-use crate::track::defects::Defect;
+use crate::track::defects::{cut_to, Defect};
 use crate::track::segments::share_one_mesh;
 use crate::track::Segment;
 use crate::track::{StationDofs, Track};
 use railsweep_integrator::AT_REST;
+use slices::{Slices, POSITION_TOL_M};
 
 /// Largest rate of the absorbing layers at the window ends, 1/s: a mass-proportional damping
 /// `c = α(x) m` on every track DOF there, rising as the square of the depth into a layer from 0
@@ -53,9 +62,13 @@ pub struct WindowMargins {
     pub ahead_m: f64,
 }
 
-/// Where the window is at any time, and how window and absolute DOFs correspond. Plain data
-/// (`Copy`), so that probes can carry it.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Where the window is at any time, and how window and absolute DOFs correspond. Cheap to
+/// clone (its tables are shared), so that probes can carry it.
+///
+/// Over segments whose meshes differ the window's start, length and DOF offset vary from jump
+/// to jump and are tabulated in [`WindowMap::slices`] ([`slices`]); the per-period fields then
+/// describe the first segment only and are not used to map positions or DOFs.
+#[derive(Debug, Clone, PartialEq)]
 pub struct WindowMap {
     /// Track period `P`.
     pub period_m: f64,
@@ -94,6 +107,8 @@ pub struct WindowMap {
     pub first_track_dof: usize,
     /// Length of the whole track.
     pub track_length_m: f64,
+    /// Over segments of different meshes: the window after each jump ([`slices`]).
+    pub slices: Option<Arc<Slices>>,
 }
 
 impl WindowMap {
@@ -101,6 +116,9 @@ impl WindowMap {
     #[inline]
     pub fn jumps(&self, t: f64) -> usize {
         let x = self.last_wheel_start_m + self.speed_m_per_s * t;
+        if let Some(s) = &self.slices {
+            return s.jumps_at(x - self.behind_m).min(self.max_jumps);
+        }
         let k = ((x - self.behind_m) / self.period_m).floor();
         if k > 0.0 {
             (k as usize).min(self.max_jumps)
@@ -112,12 +130,28 @@ impl WindowMap {
     /// Start of the window at `t` (`k(t) P`), m.
     #[inline]
     pub fn offset_m(&self, t: f64) -> f64 {
-        self.jumps(t) as f64 * self.period_m
+        match &self.slices {
+            Some(s) => s.start_m[self.jumps(t)],
+            None => self.jumps(t) as f64 * self.period_m,
+        }
     }
 
-    /// Window length, m.
+    /// Window length, m (at the start of the run, over segments of different meshes).
     pub fn length_m(&self) -> f64 {
-        self.n_periods as f64 * self.period_m
+        match &self.slices {
+            Some(s) => s.length_m[0],
+            None => self.n_periods as f64 * self.period_m,
+        }
+    }
+
+    /// The window's track DOF `l` holds the whole track's track DOF `l + offset` after `k`
+    /// jumps, at every station but the window's first and last.
+    #[inline]
+    pub fn dof_offset(&self, k: usize) -> usize {
+        match &self.slices {
+            Some(s) => s.dof_offset[k],
+            None => k * self.dofs_per_period,
+        }
     }
 
     /// The window DOF (global numbering of the solved system) that holds absolute DOF `global`
@@ -132,13 +166,13 @@ impl WindowMap {
             return Some(global);
         }
         let k = self.jumps(t);
-        let local = (global - self.first_track_dof).checked_sub(k * self.dofs_per_period)?;
-        let lo = if k == 0 { 0 } else { self.clean_first_dof };
-        let hi = if k == self.max_jumps {
-            self.n_window_dof
-        } else {
-            self.clean_end_dof
+        let local = (global - self.first_track_dof).checked_sub(self.dof_offset(k))?;
+        let (clean_first, clean_end, n) = match &self.slices {
+            Some(s) => (s.clean[k].0, s.clean[k].1, s.n_dof[k]),
+            None => (self.clean_first_dof, self.clean_end_dof, self.n_window_dof),
         };
+        let lo = if k == 0 { 0 } else { clean_first };
+        let hi = if k == self.max_jumps { n } else { clean_end };
         (lo..hi).contains(&local).then_some(self.first_track_dof + local)
     }
 }
@@ -206,20 +240,10 @@ impl Window {
             return Err(ModelError::field(
                 "layout.window",
                 "a moving window",
-                "\"full\" on a track of segments whose fastener spacing or slab differ: the window jumps by whole periods of one mesh",
+                "\"full\" here, or Window::over_segments: on a track of segments whose fastener spacing or slab differ the window's stations do not repeat with one period",
             ));
         }
-        if params
-            .defects
-            .iter()
-            .any(|d| matches!(d, Defect::PadScatter { .. }))
-        {
-            return Err(ModelError::field(
-                "layout.window",
-                "a moving window",
-                "\"full\" on a track with a pad scatter: it changes every fastener, so the window would refactorise its whole matrix at every jump",
-            ));
-        }
+        refuse_pad_scatter(&geometry)?;
         let period = params.period_m();
         let n_full = (geometry.length_m() / period).round() as usize;
         if n_periods == 0 || n_periods >= n_full {
@@ -275,6 +299,7 @@ impl Window {
             clean_end_dof,
             first_track_dof,
             track_length_m: geometry.length_m(),
+            slices: None,
         };
         let jump_source = jump_map(&window, stations_per_period, first_track_dof);
         Ok((
@@ -287,6 +312,88 @@ impl Window {
             window,
         ))
     }
+
+    /// The window over `geometry`, a track of segments whose meshes differ ([`slices`]), that
+    /// keeps `margins` around wheels spanning `wheelbase_m` from the last, which starts at
+    /// `last_wheel_start_m`; returns it with the window's own track at the start of the run.
+    /// The rest as [`Window::new`], whose window it is on a track of one mesh.
+    ///
+    /// # Errors
+    /// Those of [`Window::new`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn over_segments(
+        geometry: Track,
+        margins: &WindowMargins,
+        last_wheel_start_m: f64,
+        wheelbase_m: f64,
+        front_clearance_m: f64,
+        speed_m_per_s: f64,
+        first_track_dof: usize,
+    ) -> Result<(Window, Track), ModelError> {
+        let mut p = crate::error::Problems::default();
+        p.non_negative("layout.window.behind_m", margins.behind_m);
+        p.non_negative("layout.window.ahead_m", margins.ahead_m);
+        p.into_result()?;
+        refuse_pad_scatter(&geometry)?;
+        let behind = margins.behind_m.max(last_wheel_start_m);
+        let absorber_rear_m = ABSORBER_SHARE * last_wheel_start_m.max(0.0);
+        let absorber_front_m = ABSORBER_SHARE * margins.ahead_m.min(front_clearance_m).max(0.0);
+        let slices = Slices::new(
+            &geometry,
+            behind,
+            wheelbase_m + margins.ahead_m,
+            absorber_rear_m,
+            absorber_front_m,
+        )?;
+        let first = geometry.segments()[0].params.period_m();
+        let map = WindowMap {
+            period_m: first,
+            n_periods: (slices.length_m[0] / first).round() as usize,
+            max_jumps: slices.max_jumps(),
+            behind_m: behind,
+            last_wheel_start_m,
+            speed_m_per_s,
+            dofs_per_period: 0,
+            stations_per_period: 0,
+            n_window_dof: slices.n_dof_max,
+            n_track_dof: geometry.n_dof(),
+            first_station_dofs: 6,
+            last_station_dofs: 6,
+            absorber_rear_m,
+            absorber_front_m,
+            clean_first_dof: slices.clean[0].0,
+            clean_end_dof: slices.clean[0].1,
+            first_track_dof,
+            track_length_m: geometry.length_m(),
+            slices: Some(Arc::new(slices)),
+        };
+        let window = Window {
+            map,
+            geometry,
+            jump_source: Vec::new(),
+            fasteners_per_period: 0,
+        };
+        let own = window.stretch(0)?;
+        Ok((window, own))
+    }
+}
+
+/// A window refuses a track with a pad scatter: it changes every fastener, so the window would
+/// refactorise its whole matrix at every jump (docs/model.md §7, "Defects").
+fn refuse_pad_scatter(geometry: &Track) -> Result<(), ModelError> {
+    if geometry
+        .params()
+        .defects
+        .iter()
+        .any(|d| matches!(d, Defect::PadScatter { .. }))
+    {
+        return Err(ModelError::field(
+            "layout.window",
+            "a moving window",
+            "\"full\" on a track with a pad scatter: it changes every fastener, so the window would refactorise its whole matrix at every jump",
+        ));
+    }
+    Ok(())
 }
 
 impl Window {
@@ -297,35 +404,123 @@ impl Window {
     }
 
     /// What the window's own track after `k` jumps is built from: the defects seen from it
-    /// ([`Window::defects_at`]) and the segments that reach into it, in window positions
-    /// (one on a uniform track). Two jumps with equal stretches have equal matrices.
-    pub fn stretch_at(&self, k: usize) -> (Vec<Defect>, Vec<Segment>) {
-        (
-            self.defects_at(k),
-            stretch_segments(&self.geometry, k, self.map.period_m, self.map.n_periods),
-        )
+    /// ([`Window::defects_at`]), the segments that reach into it, in window positions (one on a
+    /// uniform track), and its length. Two jumps with equal stretches have equal matrices.
+    pub fn stretch_at(&self, k: usize) -> (Vec<Defect>, Vec<Segment>, f64) {
+        match &self.map.slices {
+            Some(sl) => {
+                let s = slices::stretch(&self.geometry, sl.from[k], sl.to[k]);
+                (self.defects_at(k), s.segments, s.length_m)
+            }
+            None => (
+                self.defects_at(k),
+                stretch_segments(&self.geometry, k, self.map.period_m, self.map.n_periods),
+                self.map.length_m(),
+            ),
+        }
     }
 
     /// The defects of the whole track seen from the window after `k` jumps, in window
-    /// positions ([`stretch_defects`]).
+    /// positions ([`stretch_defects`]; [`cut_to`] the stretch over segments of different meshes).
     pub fn defects_at(&self, k: usize) -> Vec<Defect> {
-        stretch_defects(
-            &self.geometry.params().defects,
-            k,
-            self.map.period_m,
-            self.fasteners_per_period,
-            self.map.n_periods,
-        )
+        let defects = &self.geometry.params().defects;
+        match &self.map.slices {
+            Some(sl) => {
+                let s = slices::stretch(&self.geometry, sl.from[k], sl.to[k]);
+                cut_to(
+                    defects,
+                    sl.start_m[k],
+                    s.length_m,
+                    s.first_fastener,
+                    s.n_fasteners,
+                )
+            }
+            None => stretch_defects(
+                defects,
+                k,
+                self.map.period_m,
+                self.fasteners_per_period,
+                self.map.n_periods,
+            ),
+        }
     }
 
-    /// The window's own track after `k` jumps: the whole track's stretch `[kP, kP + nP]` with
-    /// the defects that reach into it.
+    /// The window's own track after `k` jumps: the whole track's stretch `[kP, kP + nP]` (over
+    /// segments of different meshes, `[X₀(k), X₁(k)]`, [`slices`]) with the defects that reach
+    /// into it.
     ///
     /// # Errors
     /// Those of [`Track::new`]; the stretch of a valid whole track has none (its defects are
     /// cut to the stretch, their factors were checked on the whole track).
     pub fn stretch(&self, k: usize) -> Result<Track, ModelError> {
-        stretch_track(&self.geometry, self.map.n_periods, self.fasteners_per_period, k)
+        match &self.map.slices {
+            Some(sl) => {
+                let s = slices::stretch(&self.geometry, sl.from[k], sl.to[k]);
+                track_of(&self.geometry, s.segments, self.defects_at(k), s.length_m)
+            }
+            None => stretch_track(&self.geometry, self.map.n_periods, self.fasteners_per_period, k),
+        }
+    }
+
+    /// The DOF map of the jumps from `k0` to `k1` over segments of different meshes (a
+    /// [`railsweep_integrator::DofShift`] source over the system's `first_track_dof +
+    /// n_dof_max` DOFs): every station of the new stretch takes the values of the old
+    /// stretch's station at its position, role by role as the jump of one mesh does (its first
+    /// station the right slab node of a joint, at rest where the old stretch has no such node
+    /// or no station); the idle DOFs beyond the new stretch rest. `None` on a track of one mesh,
+    /// whose jumps all share [`Window::jump_source`].
+    pub fn jump_between(&self, k0: usize, k1: usize) -> Option<Vec<usize>> {
+        let sl = self.map.slices.as_ref()?;
+        let first = self.map.first_track_dof;
+        let lay = |k: usize| {
+            slices::layout(
+                &self.geometry,
+                &slices::stretch(&self.geometry, sl.from[k], sl.to[k]),
+            )
+        };
+        let (old, new) = (lay(k0), lay(k1));
+        let mut source: Vec<usize> = (0..first).collect();
+        source.resize(first + sl.n_dof_max, AT_REST);
+        let dx = sl.start_m[k1] - sl.start_m[k0];
+        let n_old = old.stations_x.len();
+        for (s, (&x, new_d)) in new.stations_x.iter().zip(&new.station_dofs).enumerate() {
+            let at = x + dx;
+            let i = old.stations_x.partition_point(|&o| o <= at + POSITION_TOL_M);
+            // The first station takes the old station at or just before its position (with an
+            // odd n_sub a connected slab has none on its period boundaries), the others the one
+            // at their position.
+            let from = match i.checked_sub(1) {
+                Some(j) if s == 0 || (old.stations_x[j] - at).abs() <= POSITION_TOL_M => Some(j),
+                _ => None,
+            }
+            .filter(|&j| j < n_old);
+            let Some(j) = from else { continue };
+            let o = old.station_dofs[j];
+            let (slab_w, slab_theta) = if s == 0 {
+                (
+                    o.slab_right_w.unwrap_or(o.slab_w),
+                    o.slab_right_theta.unwrap_or(o.slab_theta),
+                )
+            } else {
+                (o.slab_w, o.slab_theta)
+            };
+            let pairs = [
+                (Some(new_d.rail_w), Some(o.rail_w)),
+                (Some(new_d.rail_theta), Some(o.rail_theta)),
+                (Some(new_d.slab_w), Some(slab_w)),
+                (Some(new_d.slab_theta), Some(slab_theta)),
+                (new_d.slab_right_w, o.slab_right_w),
+                (new_d.slab_right_theta, o.slab_right_theta),
+                (Some(new_d.base_w), Some(o.base_w)),
+                (Some(new_d.base_theta), Some(o.base_theta)),
+            ];
+            for (t, src) in pairs {
+                if let Some(t) = t {
+                    source[first + t] = src.map_or(AT_REST, |d| first + d);
+                }
+            }
+        }
+        Some(source)
     }
 
     /// The absorbing layers' damping on the solved track's DOFs: `(track DOF, c)` with
@@ -375,9 +570,8 @@ impl Window {
 }
 
 /// `defects` of a whole track as seen from a window of `n_periods` periods of `period_m` after
-/// `k` jumps: every range moved back by `k P` and cut to the window `[0, n P]` (a range outside
-/// it is dropped), every rail pad index moved back by `k` times `fasteners_per_period` (a pad
-/// outside the window is dropped). Pad scatters are kept as they are (a window refuses them).
+/// `k` jumps ([`crate::track::defects::cut_to`] the stretch `[kP, kP + nP]`, whose first
+/// fastener is the whole track's `k` times `fasteners_per_period`).
 pub fn stretch_defects(
     defects: &[Defect],
     k: usize,
@@ -385,50 +579,13 @@ pub fn stretch_defects(
     fasteners_per_period: usize,
     n_periods: usize,
 ) -> Vec<Defect> {
-    let offset = k as f64 * period_m;
-    let len = n_periods as f64 * period_m;
-    let cut = |start_m: f64, length_m: f64| {
-        let lo = (start_m - offset).max(0.0);
-        let hi = (start_m + length_m - offset).min(len);
-        (hi > lo).then_some((lo, hi - lo))
-    };
-    let first = k * fasteners_per_period;
-    let n_f = n_periods * fasteners_per_period;
-    defects
-        .iter()
-        .filter_map(|d| match d {
-            Defect::Layer {
-                layer,
-                start_m,
-                length_m,
-                factor,
-                damping_factor,
-            } => cut(*start_m, *length_m).map(|(s, l)| Defect::Layer {
-                layer: *layer,
-                start_m: s,
-                length_m: l,
-                factor: *factor,
-                damping_factor: *damping_factor,
-            }),
-            Defect::RailPad {
-                fasteners,
-                factor,
-                damping_factor,
-            } => {
-                let inside: Vec<usize> = fasteners
-                    .iter()
-                    .filter(|&&f| (first..first + n_f).contains(&f))
-                    .map(|&f| f - first)
-                    .collect();
-                (!inside.is_empty()).then_some(Defect::RailPad {
-                    fasteners: inside,
-                    factor: *factor,
-                    damping_factor: *damping_factor,
-                })
-            }
-            Defect::PadScatter { cv } => Some(Defect::PadScatter { cv: *cv }),
-        })
-        .collect()
+    cut_to(
+        defects,
+        k as f64 * period_m,
+        n_periods as f64 * period_m,
+        k * fasteners_per_period,
+        n_periods * fasteners_per_period,
+    )
 }
 
 /// The stretch `[kP, kP + nP]` of `geometry` as a track of its own, with its defects.
@@ -447,7 +604,22 @@ fn stretch_track(
         n_periods,
     );
     let length_m = n_periods as f64 * period;
-    let mut segments = stretch_segments(geometry, k, period, n_periods);
+    track_of(
+        geometry,
+        stretch_segments(geometry, k, period, n_periods),
+        defects,
+        length_m,
+    )
+}
+
+/// A stretch of `geometry` as a track of its own: its `segments` (in its positions, without
+/// defects), `defects` and length.
+fn track_of(
+    geometry: &Track,
+    mut segments: Vec<Segment>,
+    defects: Vec<Defect>,
+    length_m: f64,
+) -> Result<Track, ModelError> {
     if segments.len() == 1 {
         let mut params = segments.pop().expect("one segment").track;
         params.defects = defects;
