@@ -176,9 +176,9 @@ fn over_a_void_a_slab_change_and_a_segment_step_the_window_gives_the_converged_w
         let r = full[name];
         let rel = if r == w { 0.0 } else { (r - w).abs() / r.abs() };
         eprintln!("{what} {name}: converged whole track {r}, window {w}: {rel:e}");
-        // Measured at most 1.5e-4 (the unfiltered mid-span base acceleration) over 154
-        // columns, within the defect-free window's 3.5e-4 in the first test: the changes and
-        // the change of mesh add no error of their own.
+        // Measured at most 2.7e-4 (the unfiltered base acceleration at the slab-end section)
+        // over 154 columns, within the defect-free window's 3.5e-4 in the first test: the
+        // changes and the change of mesh add no error of their own.
         assert!(
             rel <= 1e-3,
             "{what} {name}: converged whole track {r}, window {w}: {rel:e}"

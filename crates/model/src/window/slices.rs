@@ -4,13 +4,18 @@
 //! of DOFs everywhere.
 //!
 //! The window after `k` jumps is the stretch `[X₀(k), X₁(k)]` of the whole track, both ends on
-//! period boundaries of the segments they lie in: `X₀` runs through every period boundary of
-//! the track in turn (so the window jumps by one period of the segment its rear is in), and
+//! period boundaries of the segments they lie in: `X₀` runs through the period boundaries of
+//! the track, each the first at least the track's longest period `P_max` beyond the one before
+//! (a CRTS I slab of 5.032 m: every slab joint there, every eighth fastener bay of CRTS II), and
 //! `X₁(k)` is the first boundary at least `b + l_v + a` beyond `X₀(k + 1)`, which keeps the
-//! margins `b` behind the last wheel and `a` ahead of the first until the next jump, as the
-//! `n` periods of a uniform track do. Positions inside the stretch are sums of whole periods
-//! from its start, so two stretches inside one segment, of one number of periods, are the same
-//! track to the last bit, and their matrices are reused without a refactorisation.
+//! margins `b` behind the last wheel and `a` ahead of the first until the next jump, as the `n`
+//! periods of a uniform track do. While a boundary between meshes is inside the window every
+//! jump rebuilds the matrices and refactorises the whole effective matrix (the rows beyond the
+//! boundary move through the numbering); jumping by `P_max` rather than by every period does
+//! that 8 times less often on CRTS II, for a window longer by less than `P_max`. Positions
+//! inside the stretch are sums of whole periods from its start, so two stretches inside one
+//! segment, of one number of periods, are the same track to the last bit, and their matrices
+//! are reused without a refactorisation.
 //!
 //! The stretch is a track of its own (its first and last stations free ends), numbered station
 //! by station as the whole track is: every other station holds the DOFs of the whole track's
@@ -163,16 +168,23 @@ impl Slices {
         absorber_front_m: f64,
     ) -> Result<Slices, ModelError> {
         let segs = periods(geometry);
-        let starts: Vec<Boundary> = segs
-            .iter()
-            .enumerate()
-            .flat_map(|(i, s)| {
-                (0..s.3).map(move |j| Boundary {
+        // The window jumps by at least the longest period (module docs).
+        let longest = segs.iter().map(|s| s.2).fold(0.0, f64::max);
+        let mut starts: Vec<Boundary> = Vec::new();
+        for (i, s) in segs.iter().enumerate() {
+            for j in 0..s.3 {
+                let b = Boundary {
                     segment: i,
                     period: j,
-                })
-            })
-            .collect();
+                };
+                let far = starts
+                    .last()
+                    .is_none_or(|&l| position(&segs, b) - position(&segs, l) >= longest * (1.0 - 1e-9));
+                if far {
+                    starts.push(b);
+                }
+            }
+        }
         let ends: Vec<Boundary> = segs
             .iter()
             .enumerate()
