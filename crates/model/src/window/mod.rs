@@ -229,10 +229,7 @@ impl Window {
         speed_m_per_s: f64,
         first_track_dof: usize,
     ) -> Result<(Window, Track), ModelError> {
-        let mut p = crate::error::Problems::default();
-        p.non_negative("layout.window.behind_m", margins.behind_m);
-        p.non_negative("layout.window.ahead_m", margins.ahead_m);
-        p.into_result()?;
+        check_window(&geometry, margins)?;
         let params = geometry.params();
         // A track of segments rides in the window when its stations repeat with one period
         // (docs/model.md §7, "Defects and segments").
@@ -243,7 +240,6 @@ impl Window {
                 "\"full\" here, or Window::over_segments: on a track of segments whose fastener spacing or slab differ the window's stations do not repeat with one period",
             ));
         }
-        refuse_pad_scatter(&geometry)?;
         let period = params.period_m();
         let n_full = (geometry.length_m() / period).round() as usize;
         if n_periods == 0 || n_periods >= n_full {
@@ -330,11 +326,7 @@ impl Window {
         speed_m_per_s: f64,
         first_track_dof: usize,
     ) -> Result<(Window, Track), ModelError> {
-        let mut p = crate::error::Problems::default();
-        p.non_negative("layout.window.behind_m", margins.behind_m);
-        p.non_negative("layout.window.ahead_m", margins.ahead_m);
-        p.into_result()?;
-        refuse_pad_scatter(&geometry)?;
+        check_window(&geometry, margins)?;
         let behind = margins.behind_m.max(last_wheel_start_m);
         let absorber_rear_m = ABSORBER_SHARE * last_wheel_start_m.max(0.0);
         let absorber_front_m = ABSORBER_SHARE * margins.ahead_m.min(front_clearance_m).max(0.0);
@@ -378,9 +370,14 @@ impl Window {
     }
 }
 
-/// A window refuses a track with a pad scatter: it changes every fastener, so the window would
-/// refactorise its whole matrix at every jump (docs/model.md §7, "Defects").
-fn refuse_pad_scatter(geometry: &Track) -> Result<(), ModelError> {
+/// What every window needs: margins that are finite and ≥ 0, and no pad scatter on the track
+/// (it changes every fastener, so the window would refactorise its whole matrix at every jump:
+/// docs/model.md §7, "Defects").
+fn check_window(geometry: &Track, margins: &WindowMargins) -> Result<(), ModelError> {
+    let mut p = crate::error::Problems::default();
+    p.non_negative("layout.window.behind_m", margins.behind_m);
+    p.non_negative("layout.window.ahead_m", margins.ahead_m);
+    p.into_result()?;
     if geometry
         .params()
         .defects
