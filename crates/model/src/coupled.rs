@@ -872,12 +872,13 @@ impl System for CoupledSystem {
     fn matrices_after_shift(&self, t: f64, t_next: f64) -> Option<Matrices> {
         let w = self.window.as_ref().filter(|w| w.changes_along())?;
         let (k0, k1) = (w.map.jumps(t), w.map.jumps(t_next));
-        if w.stretch_at(k0) == w.stretch_at(k1) {
+        let after = w.stretch_at(k1);
+        if w.stretch_at(k0) == after {
             return None;
         }
         // The stretch of a valid whole track is a valid track (Window::stretch).
         let track = w
-            .stretch(k1)
+            .track_of_stretch(after)
             .expect("the stretch of a valid track with its defects and segments cut to it is valid");
         let vms: Vec<VehicleMatrices> = self.train.cars().iter().map(VehicleMatrices::new).collect();
         let mut m = global_matrices(&vms, &track, Some(w));

@@ -66,8 +66,9 @@ pub struct WindowMargins {
 /// clone (its tables are shared), so that probes can carry it.
 ///
 /// Over segments whose meshes differ the window's start, length and DOF offset vary from jump
-/// to jump and are tabulated in [`WindowMap::slices`] ([`slices`]); the per-period fields then
-/// describe the first segment only and are not used to map positions or DOFs.
+/// to jump and are tabulated in [`WindowMap::slices`] ([`slices`]); then `period_m` is the first
+/// segment's period, `n_periods` the first stretch's length in it, `dofs_per_period` and
+/// `stations_per_period` are 0, and none of them maps positions or DOFs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WindowMap {
     /// Track period `P`.
@@ -407,7 +408,14 @@ impl Window {
         match &self.map.slices {
             Some(sl) => {
                 let s = slices::stretch(&self.geometry, sl.from[k], sl.to[k]);
-                (self.defects_at(k), s.segments, s.length_m)
+                let defects = cut_to(
+                    &self.geometry.params().defects,
+                    sl.start_m[k],
+                    s.length_m,
+                    s.first_fastener,
+                    s.n_fasteners,
+                );
+                (defects, s.segments, s.length_m)
             }
             None => (
                 self.defects_at(k),
@@ -420,20 +428,10 @@ impl Window {
     /// The defects of the whole track seen from the window after `k` jumps, in window
     /// positions ([`stretch_defects`]; [`cut_to`] the stretch over segments of different meshes).
     pub fn defects_at(&self, k: usize) -> Vec<Defect> {
-        let defects = &self.geometry.params().defects;
         match &self.map.slices {
-            Some(sl) => {
-                let s = slices::stretch(&self.geometry, sl.from[k], sl.to[k]);
-                cut_to(
-                    defects,
-                    sl.start_m[k],
-                    s.length_m,
-                    s.first_fastener,
-                    s.n_fasteners,
-                )
-            }
+            Some(_) => self.stretch_at(k).0,
             None => stretch_defects(
-                defects,
+                &self.geometry.params().defects,
                 k,
                 self.map.period_m,
                 self.fasteners_per_period,
@@ -450,13 +448,20 @@ impl Window {
     /// Those of [`Track::new`]; the stretch of a valid whole track has none (its defects are
     /// cut to the stretch, their factors were checked on the whole track).
     pub fn stretch(&self, k: usize) -> Result<Track, ModelError> {
-        match &self.map.slices {
-            Some(sl) => {
-                let s = slices::stretch(&self.geometry, sl.from[k], sl.to[k]);
-                track_of(&self.geometry, s.segments, self.defects_at(k), s.length_m)
-            }
-            None => stretch_track(&self.geometry, self.map.n_periods, self.fasteners_per_period, k),
-        }
+        self.track_of_stretch(self.stretch_at(k))
+    }
+
+    /// The track of a stretch given as [`Window::stretch_at`] gives it (defects, segments,
+    /// length), so that a caller who compared stretches builds the track without recomputing
+    /// them.
+    ///
+    /// # Errors
+    /// Those of [`Window::stretch`].
+    pub fn track_of_stretch(
+        &self,
+        (defects, segments, length_m): (Vec<Defect>, Vec<Segment>, f64),
+    ) -> Result<Track, ModelError> {
+        track_of(&self.geometry, segments, defects, length_m)
     }
 
     /// The DOF map of the jumps from `k0` to `k1` over segments of different meshes (a
